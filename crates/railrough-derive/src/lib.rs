@@ -1,0 +1,1 @@
+//! railrough-derive

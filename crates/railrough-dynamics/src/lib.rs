@@ -1,0 +1,17 @@
+//! Vehicle-track dynamics for railrough.
+//!
+//! - [`model`]: vehicle and track parameters (the paper's Table 1 is [`Model::table1`]).
+//! - [`receptance`]: wheel and rail point receptances and the roughness-to-ABA transfer
+//!   function H(w) of the paper's Eq. (2).
+//!
+//! Units are SI; angular frequencies are named `omega` (rad/s), frequencies `f` or `*_hz`.
+//!
+//! # Reference
+//! Carrigan & Talbot, "Extracting information from axle-box acceleration: on the derivation of
+//! rail roughness spectra in the presence of wheel roughness", Eq. (2) and Fig. 1(a).
+
+pub mod model;
+pub mod receptance;
+
+pub use model::{Model, RailModel, Track, Vehicle};
+pub use receptance::{euler_winkler_receptance, transfer_function, wheel_receptance};
