@@ -119,7 +119,7 @@ pub enum SignalError {
     PositionsTooShort {
         /// End of the last segment in m.
         needed_m: f64,
-        /// Last position in m.
+        /// End of the covered track in m: the last position plus one sample interval.
         available_m: f64,
     },
 

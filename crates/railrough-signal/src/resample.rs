@@ -56,13 +56,43 @@ pub fn interpolate_at(x: &[f64], frac_index: &[f64]) -> Result<Vec<f64>, SignalE
 
 /// The Kaiser-windowed sinc kernel.
 struct Kernel {
-    inv_i0_beta: f64,
+    table: &'static [f64],
+}
+
+/// Table resolution of the kernel: points per unit of sample offset. Linear interpolation
+/// between table points errs by at most h''/8 * step^2 ~ 1e-7 of a tap (|h''| <= pi^2), far
+/// below the kernel's own truncation error.
+const TABLE_STEPS: usize = 2048;
+
+fn kernel_table() -> &'static [f64] {
+    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let inv_i0_beta = 1.0 / bessel_i0(KAISER_BETA);
+        let m_f = KERNEL_HALF_WIDTH as f64;
+        let n = KERNEL_HALF_WIDTH * TABLE_STEPS;
+        // h(d) for d = i / TABLE_STEPS, i = 0..=n, plus one zero so lookups at d = m need no
+        // branch; h is even.
+        let mut t: Vec<f64> = (0..=n)
+            .map(|i| {
+                let d = i as f64 / TABLE_STEPS as f64;
+                let sinc = if i == 0 {
+                    1.0
+                } else {
+                    (PI * d).sin() / (PI * d)
+                };
+                let r = d / m_f;
+                sinc * bessel_i0(KAISER_BETA * (1.0 - r * r).max(0.0).sqrt()) * inv_i0_beta
+            })
+            .collect();
+        t.push(0.0);
+        t
+    })
 }
 
 impl Kernel {
     fn new() -> Self {
         Self {
-            inv_i0_beta: 1.0 / bessel_i0(KAISER_BETA),
+            table: kernel_table(),
         }
     }
 
@@ -75,19 +105,16 @@ impl Kernel {
             return x[i0];
         }
         let half = KERNEL_HALF_WIDTH as isize;
-        let m_f = KERNEL_HALF_WIDTH as f64;
         let last = x.len() as isize - 1;
-        // sin(pi (frac - m)) = (-1)^m sin(pi frac): one sine per output instead of one per tap.
-        let sin_pi_frac = (PI * frac).sin();
+        let steps = TABLE_STEPS as f64;
         let mut acc = 0.0;
         for m in (1 - half)..=half {
-            let d = frac - m as f64;
-            let sign = if m % 2 == 0 { 1.0 } else { -1.0 };
-            let sinc = sign * sin_pi_frac / (PI * d);
-            let r = d / m_f;
-            let window = bessel_i0(KAISER_BETA * (1.0 - r * r).max(0.0).sqrt()) * self.inv_i0_beta;
+            let d = (frac - m as f64).abs() * steps;
+            let k = d as usize;
+            let w = d - k as f64;
+            let h = self.table[k] * (1.0 - w) + self.table[k + 1] * w;
             let j = (i0 as isize + m).clamp(0, last) as usize;
-            acc += x[j] * sinc * window;
+            acc += x[j] * h;
         }
         acc
     }

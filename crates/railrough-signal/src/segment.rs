@@ -96,10 +96,17 @@ pub fn distance_segments(
         return Err(SignalError::StartBeforePositions { start_m, first_m });
     }
     let (_, needed_m) = bounds(n_segments - 1);
-    if last_m < needed_m - tol {
+    // The last sample stands for the track up to where the next one would be, so the data
+    // cover one sample interval of travel beyond the last position.
+    let last_step = if position_m.len() > 1 {
+        last_m - position_m[position_m.len() - 2]
+    } else {
+        0.0
+    };
+    if last_m + last_step < needed_m - tol {
         return Err(SignalError::PositionsTooShort {
             needed_m,
-            available_m: last_m,
+            available_m: last_m + last_step,
         });
     }
 

@@ -88,7 +88,9 @@ fn a_standstill_puts_all_its_samples_in_one_segment() {
 
 #[test]
 fn segmentation_errors_carry_the_values() {
-    let positions: Vec<f64> = (0..100).map(|j| j as f64 * 0.01).collect();
+    // 99 samples at 0.01 m cover the track up to 0.99 m (the last sample stands for one
+    // interval of travel), one centimetre short of the 1 m the segments need.
+    let positions: Vec<f64> = (0..99).map(|j| j as f64 * 0.01).collect();
     assert_eq!(
         distance_segments(&positions, 0.0, 0.5, 3, 0.5),
         Err(SignalError::PositionsTooShort {
