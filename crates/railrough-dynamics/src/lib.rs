@@ -11,7 +11,12 @@
 //! rail roughness spectra in the presence of wheel roughness", Eq. (2) and Fig. 1(a).
 
 pub mod model;
+pub mod p2;
 pub mod receptance;
 
 pub use model::{Model, RailModel, Track, Vehicle};
+pub use p2::{
+    p2, p2_estimate_hz, static_track_stiffness, transfer_peaks, transfer_table, Extremum,
+    ExtremumKind, P2Error, P2,
+};
 pub use receptance::{euler_winkler_receptance, transfer_function, wheel_receptance};

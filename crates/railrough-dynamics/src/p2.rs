@@ -1,0 +1,363 @@
+//! The P2 resonance: the unsprung wheel mass bouncing on the track and contact stiffness.
+//!
+//! Two peaks are reported, because both appear in the literature under the name P2:
+//!
+//! - the peak of the **displacement** transfer |H_w/(H_w + H_r + 1/k_H)| (wheel displacement
+//!   per unit roughness, dimensionless); this is the resonance frequency in the usual
+//!   sense and the one the paper quotes ("near 62 Hz; 0.32 m" at 20 m/s);
+//! - the peak of the **acceleration** transfer |H| = w^2 |displacement transfer|, in
+//!   (m/s^2)/m, which is where an axle-box acceleration spectrum over white roughness
+//!   peaks. It lies slightly above the displacement peak because of the w^2 factor.
+//!
+//! # Method
+//! Both peaks are found on the real frequency axis, never on a fixed grid alone:
+//!
+//! 1. A single-degree-of-freedom estimate ([`p2_estimate_hz`]) says where P2 should be.
+//! 2. A log-spaced scan brackets every local maximum of the displacement transfer; the one
+//!    nearest the estimate (in log frequency) is P2. The bogie bounce (a decade below) and
+//!    the wheel/rail contact resonance (about 1.3 kHz for the paper's Table 1, where the
+//!    wheel hardly moves, so the displacement transfer is small there) are far from the
+//!    estimate and are never chosen.
+//! 3. The |H| peak is the first local maximum of |H| above the displacement peak.
+//! 4. Each bracket is refined by golden-section search to a width below 1e-6 Hz.
+//!
+//! All frequencies here are in Hz (cycles per second); the receptances take rad/s.
+
+use crate::model::{Model, Track};
+use num_complex::Complex64;
+use std::f64::consts::PI;
+
+/// Width in Hz below which a bracket is considered refined.
+///
+/// Near a peak |g(f)| changes by a relative amount of order (df/f)^2, so for f near
+/// 60 Hz and df = 1e-6 Hz the change is about 1e-16 times the curvature factor, which is
+/// close to the f64 rounding of the receptances. A tighter bracket would not be more
+/// accurate.
+const REFINE_TOL_HZ: f64 = 1e-6;
+
+/// Points per decade of the bracketing scan. A P2 peak has a half-power width of tens of
+/// percent of its frequency, so 400 points per decade (0.58 % steps) resolve it many
+/// times over.
+const SCAN_POINTS_PER_DECADE: f64 = 400.0;
+
+/// The P2 resonance of a vehicle on a track.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct P2 {
+    /// Frequency of the peak of the displacement transfer, Hz.
+    pub displacement_peak_hz: f64,
+    /// Peak value of |H_w/(H_w + H_r + 1/k_H)|, dimensionless (wheel displacement per unit
+    /// roughness).
+    pub displacement_peak_value: f64,
+    /// Frequency of the peak of the acceleration transfer |H|, Hz.
+    pub accel_peak_hz: f64,
+    /// Peak value of |H|, (m/s^2)/m.
+    pub accel_peak_value: f64,
+}
+
+impl P2 {
+    /// Roughness wavelength (m) that excites the displacement peak at `speed_mps` (m/s):
+    /// lambda = v / f. The speed should be positive; the result has the sign of the speed.
+    pub fn wavelength_m(&self, speed_mps: f64) -> f64 {
+        speed_mps / self.displacement_peak_hz
+    }
+
+    /// Roughness wavelength (m) that excites the |H| peak at `speed_mps` (m/s).
+    pub fn accel_wavelength_m(&self, speed_mps: f64) -> f64 {
+        speed_mps / self.accel_peak_hz
+    }
+}
+
+/// Errors of the P2 and transfer-feature searches.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum P2Error {
+    /// A model parameter is outside its allowed range.
+    #[error("model parameter {name} = {value} is invalid: it must be finite and {allowed}")]
+    InvalidParameter {
+        /// Name of the parameter (the struct field name).
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+    /// A frequency range is empty, non-positive or not finite.
+    #[error(
+        "invalid frequency range {f_min_hz} Hz to {f_max_hz} Hz: need finite 0 < f_min < f_max"
+    )]
+    InvalidRange {
+        /// Lower end, Hz.
+        f_min_hz: f64,
+        /// Upper end, Hz.
+        f_max_hz: f64,
+    },
+    /// No peak of the named transfer function was found where P2 should be.
+    #[error(
+        "no {what} peak found between {f_min_hz:.3} Hz and {f_max_hz:.3} Hz; the track or \
+         suspension may be so heavily damped that P2 is not a resonance"
+    )]
+    NoPeak {
+        /// Which transfer function ("displacement transfer" or "|H|").
+        what: &'static str,
+        /// Lower end of the search, Hz.
+        f_min_hz: f64,
+        /// Upper end of the search, Hz.
+        f_max_hz: f64,
+    },
+}
+
+/// Whether a feature of |H| is a maximum or a minimum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExtremumKind {
+    /// A local maximum (a resonance, such as P2 or the contact resonance).
+    Maximum,
+    /// A local minimum (an antiresonance).
+    Minimum,
+}
+
+/// A local extremum of |H(f)|.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    /// Maximum or minimum.
+    pub kind: ExtremumKind,
+    /// Frequency, Hz.
+    pub f_hz: f64,
+    /// |H| there, (m/s^2)/m.
+    pub value: f64,
+}
+
+/// Static track stiffness K0 = 1 / H_r(0), N/m, seen by the wheel through the rail (the
+/// contact spring is not included).
+///
+/// For the Euler-Winkler rail this is (64 EI k'_f^3)^{1/4} (109.16 MN/m for Table 1).
+pub fn static_track_stiffness(track: &Track) -> f64 {
+    1.0 / track.rail_receptance(0.0).re
+}
+
+/// Single-degree-of-freedom estimate of P2, Hz (domain.md 4(e)).
+///
+/// f = sqrt(K_eff / (m_w + m_t)) / (2 pi), with K_eff the static track stiffness in series
+/// with the contact spring, plus the primary suspension in parallel (the bogie stands still
+/// at P2), and m_t the participating rail mass taken from the low-frequency fall of the
+/// rail dynamic stiffness, Re(1/H_r(w)) = K0 - m_t w^2 + ... (3 m'/(2 beta_0) = 59.5 kg
+/// for Table 1). For Table 1 it gives 62.80 Hz, 1.5 % above the displacement peak; it is only
+/// used to choose among candidate peaks.
+pub fn p2_estimate_hz(model: &Model) -> f64 {
+    let track = &model.track;
+    let k0 = static_track_stiffness(track);
+    let k_eff = 1.0 / (1.0 / k0 + 1.0 / track.k_h) + model.vehicle.k1;
+    // A 1 Hz probe is far below any P2, so the quadratic term dominates the fall.
+    let omega1 = 2.0 * PI;
+    let k1_dyn = (1.0 / track.rail_receptance(omega1)).re;
+    let m_t = ((k0 - k1_dyn) / (omega1 * omega1)).max(0.0);
+    (k_eff / (model.vehicle.m_w + m_t)).sqrt() / (2.0 * PI)
+}
+
+/// The P2 resonance of `model`: the displacement-transfer peak and the |H| peak (see the
+/// module docs for the method).
+///
+/// # Errors
+/// [`P2Error::InvalidParameter`] if a mass or stiffness is not finite and positive, or a
+/// damping is negative or not finite; [`P2Error::NoPeak`] if the displacement transfer has
+/// no local maximum near the estimate, or |H| has none between the displacement peak and
+/// twice its frequency.
+///
+/// # Example
+/// ```
+/// use railrough_dynamics::{p2, Model};
+///
+/// let p = p2(&Model::table1())?;
+/// assert!((p.displacement_peak_hz - 61.85).abs() < 0.005);
+/// assert!((p.accel_peak_hz - 63.66).abs() < 0.005);
+/// assert!((p.wavelength_m(20.0) - 0.323).abs() < 0.0005); // m, at 20 m/s
+/// # Ok::<(), railrough_dynamics::P2Error>(())
+/// ```
+pub fn p2(model: &Model) -> Result<P2, P2Error> {
+    validate(model)?;
+    let f_est = p2_estimate_hz(model);
+    let f_lo = (f_est / 4.0).min(2.0);
+    let f_hi = (f_est * 4.0).max(500.0);
+    let grid = log_grid(f_lo, f_hi);
+
+    let disp = |f: f64| model.displacement_transfer(2.0 * PI * f).norm();
+    let accel = |f: f64| model.transfer_function(2.0 * PI * f).norm();
+
+    let d: Vec<f64> = grid.iter().map(|&f| disp(f)).collect();
+    let i_d = local_extrema(&d, ExtremumKind::Maximum)
+        .into_iter()
+        .min_by(|&a, &b| {
+            let da = (grid[a] / f_est).ln().abs();
+            let db = (grid[b] / f_est).ln().abs();
+            da.total_cmp(&db)
+        })
+        .ok_or(P2Error::NoPeak {
+            what: "displacement transfer",
+            f_min_hz: f_lo,
+            f_max_hz: f_hi,
+        })?;
+    let (fd, vd) = golden_max(disp, grid[i_d - 1], grid[i_d + 1]);
+
+    let a: Vec<f64> = grid.iter().map(|&f| accel(f)).collect();
+    let no_accel_peak = P2Error::NoPeak {
+        what: "|H|",
+        f_min_hz: fd,
+        f_max_hz: 2.0 * fd,
+    };
+    // The |H| peak lies above the displacement peak: there |H| = w^2 |T| still rises.
+    let i_a = local_extrema(&a, ExtremumKind::Maximum)
+        .into_iter()
+        .find(|&i| grid[i + 1] >= fd)
+        .ok_or(no_accel_peak.clone())?;
+    if grid[i_a - 1] > 2.0 * fd {
+        return Err(no_accel_peak);
+    }
+    let (fa, va) = golden_max(accel, grid[i_a - 1].max(fd), grid[i_a + 1]);
+    Ok(P2 {
+        displacement_peak_hz: fd,
+        displacement_peak_value: vd,
+        accel_peak_hz: fa,
+        accel_peak_value: va,
+    })
+}
+
+/// Local maxima and minima of |H(f)| between `f_min_hz` and `f_max_hz` (Hz), in order of
+/// frequency, each refined to 1e-6 Hz.
+///
+/// For Table 1 between 5 Hz and 8 kHz these are the P2 maximum (63.663 Hz), an
+/// antiresonance (177.55 Hz) and the wheel/rail contact resonance (1335.4 Hz).
+/// Extrema closer than about 0.6 % in frequency to each other or to the ends of the range
+/// may be missed.
+///
+/// # Errors
+/// [`P2Error::InvalidRange`] for an empty or non-positive range;
+/// [`P2Error::InvalidParameter`] as for [`p2`].
+pub fn transfer_peaks(
+    model: &Model,
+    f_min_hz: f64,
+    f_max_hz: f64,
+) -> Result<Vec<Extremum>, P2Error> {
+    if !(f_min_hz.is_finite() && f_max_hz.is_finite() && 0.0 < f_min_hz && f_min_hz < f_max_hz) {
+        return Err(P2Error::InvalidRange { f_min_hz, f_max_hz });
+    }
+    validate(model)?;
+    let grid = log_grid(f_min_hz, f_max_hz);
+    let accel = |f: f64| model.transfer_function(2.0 * PI * f).norm();
+    let a: Vec<f64> = grid.iter().map(|&f| accel(f)).collect();
+    let mut out = Vec::new();
+    for kind in [ExtremumKind::Maximum, ExtremumKind::Minimum] {
+        for i in local_extrema(&a, kind) {
+            let (f_hz, value) = match kind {
+                ExtremumKind::Maximum => golden_max(accel, grid[i - 1], grid[i + 1]),
+                ExtremumKind::Minimum => {
+                    let (f, v) = golden_max(|f| -accel(f), grid[i - 1], grid[i + 1]);
+                    (f, -v)
+                }
+            };
+            out.push(Extremum { kind, f_hz, value });
+        }
+    }
+    out.sort_by(|a, b| a.f_hz.total_cmp(&b.f_hz));
+    Ok(out)
+}
+
+fn validate(model: &Model) -> Result<(), P2Error> {
+    let v = &model.vehicle;
+    let t = &model.track;
+    let positive = [
+        ("m_w", v.m_w),
+        ("m_b", v.m_b),
+        ("k1", v.k1),
+        ("k_h", t.k_h),
+        ("m_r", t.m_r),
+        ("ei", t.ei),
+        ("k_f", t.k_f),
+    ];
+    for (name, value) in positive {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(P2Error::InvalidParameter {
+                name,
+                value,
+                allowed: "positive",
+            });
+        }
+    }
+    for (name, value) in [("c1", v.c1), ("c_f", t.c_f)] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(P2Error::InvalidParameter {
+                name,
+                value,
+                allowed: "non-negative",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Log-spaced frequencies from `f_lo` to `f_hi` inclusive, Hz.
+fn log_grid(f_lo: f64, f_hi: f64) -> Vec<f64> {
+    let decades = (f_hi / f_lo).log10();
+    let n = ((decades * SCAN_POINTS_PER_DECADE).ceil() as usize).max(3);
+    (0..=n)
+        .map(|i| f_lo * (f_hi / f_lo).powf(i as f64 / n as f64))
+        .collect()
+}
+
+/// Indices of strict interior local maxima (or minima) of `y`. A flat step counts on its
+/// rising side only, so a plateau of two equal points is reported once.
+fn local_extrema(y: &[f64], kind: ExtremumKind) -> Vec<usize> {
+    let sign = match kind {
+        ExtremumKind::Maximum => 1.0,
+        ExtremumKind::Minimum => -1.0,
+    };
+    (1..y.len().saturating_sub(1))
+        .filter(|&i| {
+            let (a, b, c) = (sign * y[i - 1], sign * y[i], sign * y[i + 1]);
+            b > a && b >= c
+        })
+        .collect()
+}
+
+/// Golden-section search for the maximum of a unimodal `g` on [a, b]; returns the abscissa
+/// and the value there, refined until the bracket is narrower than [`REFINE_TOL_HZ`].
+fn golden_max(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let mut x1 = b - r * (b - a);
+    let mut x2 = a + r * (b - a);
+    let mut g1 = g(x1);
+    let mut g2 = g(x2);
+    while b - a > REFINE_TOL_HZ {
+        if g1 >= g2 {
+            b = x2;
+            x2 = x1;
+            g2 = g1;
+            x1 = b - r * (b - a);
+            g1 = g(x1);
+        } else {
+            a = x1;
+            x1 = x2;
+            g1 = g2;
+            x2 = a + r * (b - a);
+            g2 = g(x2);
+        }
+    }
+    let x = 0.5 * (a + b);
+    (x, g(x))
+}
+
+/// The transfer function H on a log-spaced grid of `points` frequencies from `f_min_hz`
+/// to `f_max_hz` (Hz, both included): pairs of (f in Hz, H in (m/s^2)/m). `points` below
+/// 2 gives the two ends.
+pub fn transfer_table(
+    model: &Model,
+    f_min_hz: f64,
+    f_max_hz: f64,
+    points: usize,
+) -> Vec<(f64, Complex64)> {
+    let n = points.max(2) - 1;
+    (0..=n)
+        .map(|i| {
+            let f = f_min_hz * (f_max_hz / f_min_hz).powf(i as f64 / n as f64);
+            (f, model.transfer_function(2.0 * PI * f))
+        })
+        .collect()
+}
