@@ -1,0 +1,333 @@
+//! The one error type of this crate.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Where an error happened: the file, when the input came from a file.
+///
+/// Displays as `"<path>: "` or as nothing, so that messages read the same whether the input
+/// was a file or a string handed over by a caller.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Origin(pub Option<PathBuf>);
+
+impl Origin {
+    /// An origin naming a file.
+    pub fn file(path: &Path) -> Origin {
+        Origin(Some(path.to_path_buf()))
+    }
+
+    /// The file, if there is one.
+    pub fn path(&self) -> Option<&Path> {
+        self.0.as_deref()
+    }
+}
+
+impl fmt::Display for Origin {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.0 {
+            Some(p) => write!(f, "{}: ", p.display()),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Formats a TOML table name for messages; the empty name is the top level of the file.
+fn table_name(table: &str) -> String {
+    if table.is_empty() {
+        "the top level".to_string()
+    } else {
+        format!("[{table}]")
+    }
+}
+
+/// Everything that can go wrong reading or writing railrough's files.
+///
+/// Every variant carries the values involved and its message says what is allowed or what to
+/// do. Line numbers are 1-based lines of the file (the CSV header is line 1).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum IoError {
+    /// A file could not be opened or read.
+    #[error("{origin}cannot read the file")]
+    Read {
+        origin: Origin,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// A file could not be created or written.
+    #[error("{origin}cannot write the file")]
+    Write {
+        origin: Origin,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// The text is not valid TOML.
+    #[error("{origin}line {line}, column {column}: invalid TOML: {message}")]
+    TomlSyntax {
+        origin: Origin,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+
+    /// A required table (`[vehicle]` or `[track]`) is absent.
+    #[error("{origin}missing table [{table}]")]
+    MissingTable { origin: Origin, table: String },
+
+    /// A top-level table that the file type does not define.
+    #[error("{origin}unknown table [{table}]; allowed tables: {}", .allowed.join(", "))]
+    UnknownTable {
+        origin: Origin,
+        table: String,
+        allowed: Vec<String>,
+    },
+
+    /// A key that the table does not define (also a misspelt key).
+    #[error("{origin}unknown key `{key}` in {}; allowed keys: {}", table_name(.table), .allowed.join(", "))]
+    UnknownKey {
+        origin: Origin,
+        /// The table holding the key; empty for the top level.
+        table: String,
+        key: String,
+        allowed: Vec<String>,
+    },
+
+    /// A required key is absent.
+    #[error("{origin}missing key `{key}` in {}", table_name(.table))]
+    MissingKey {
+        origin: Origin,
+        table: String,
+        key: String,
+    },
+
+    /// A key holds a value of the wrong type.
+    #[error("{origin}key `{key}` in {} must be {expected}, found {found}", table_name(.table))]
+    WrongType {
+        origin: Origin,
+        table: String,
+        key: String,
+        expected: &'static str,
+        found: &'static str,
+    },
+
+    /// A number outside its allowed range.
+    #[error("{origin}key `{key}` in {} = {value} is out of range: it must be {allowed}{reason}", table_name(.table))]
+    OutOfRange {
+        origin: Origin,
+        table: String,
+        key: String,
+        value: f64,
+        /// The allowed range, for example `"> 0 and finite"`.
+        allowed: &'static str,
+        /// Why the range is what it is, starting with `"; "`, or empty.
+        reason: &'static str,
+    },
+
+    /// The `model` key of `[track]` names no known rail model.
+    #[error("{origin}unknown rail model \"{name}\" in [track]; allowed models: {}", .allowed.join(", "))]
+    UnknownRailModel {
+        origin: Origin,
+        name: String,
+        allowed: Vec<String>,
+    },
+
+    /// The CSV file holds no header line.
+    #[error("{origin}the file is empty; expected a header line naming the columns")]
+    Empty { origin: Origin },
+
+    /// A required column is absent from the header.
+    #[error("{origin}no column `{column}` in the header line (found: {}); the first line must name the columns", .found.join(", "))]
+    MissingColumn {
+        origin: Origin,
+        column: &'static str,
+        found: Vec<String>,
+    },
+
+    /// A column name that the reader uses appears twice in the header.
+    #[error("{origin}column `{column}` appears more than once in the header line")]
+    DuplicateColumn { origin: Origin, column: String },
+
+    /// A recording with neither `position_m` nor `speed_mps` and no constant speed given.
+    #[error("{origin}the recording has neither a `position_m` nor a `speed_mps` column (found: {}); pass --speed <m/s> to give a constant speed", .found.join(", "))]
+    NoPositionOrSpeed { origin: Origin, found: Vec<String> },
+
+    /// A reading option outside its allowed range.
+    #[error("option {option} = {value} is invalid: it must be {allowed}")]
+    InvalidOption {
+        option: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+
+    /// The CSV layer reported an error that is not about one field.
+    #[error("{origin}line {line}: malformed CSV: {message}")]
+    Csv {
+        origin: Origin,
+        line: u64,
+        message: String,
+    },
+
+    /// A data row has too few fields to hold a required column.
+    #[error(
+        "{origin}line {line}: the row has {fields} field(s), too few to hold column `{column}`"
+    )]
+    ShortRow {
+        origin: Origin,
+        line: u64,
+        column: &'static str,
+        fields: usize,
+    },
+
+    /// A field that is not a number.
+    #[error("{origin}line {line}, column `{column}`: cannot read \"{text}\" as a number")]
+    InvalidNumber {
+        origin: Origin,
+        line: u64,
+        column: &'static str,
+        text: String,
+    },
+
+    /// NaN or infinity in a column that must be finite (time, position, speed, roughness).
+    #[error("{origin}line {line}, column `{column}`: {value} is not a finite number; only `accel_mps2` may hold NaN (reported as a fault)")]
+    NonFinite {
+        origin: Origin,
+        line: u64,
+        column: &'static str,
+        value: f64,
+    },
+
+    /// `time_s` does not increase strictly.
+    #[error("{origin}line {line}: time_s = {time_s} s does not increase (previous row: {previous_s} s); time must be strictly increasing")]
+    TimeNotIncreasing {
+        origin: Origin,
+        line: u64,
+        previous_s: f64,
+        time_s: f64,
+    },
+
+    /// A sample interval that is neither the recording's interval (within the tolerance) nor
+    /// a gap.
+    #[error("{origin}line {line}: sample interval {interval_s} s differs from the recording's interval {expected_s} s by more than {tolerance_s} s and is too short to be a dropout (gaps are intervals above {gap_threshold_s} s); the sample rate must be uniform")]
+    NonUniformSampleRate {
+        origin: Origin,
+        line: u64,
+        interval_s: f64,
+        expected_s: f64,
+        tolerance_s: f64,
+        gap_threshold_s: f64,
+    },
+
+    /// Positions in a roughness profile that do not increase strictly.
+    #[error("{origin}line {line}: position_m = {position_m} m does not increase (previous row: {previous_m} m); profile positions must be strictly increasing")]
+    PositionNotIncreasing {
+        origin: Origin,
+        line: u64,
+        previous_m: f64,
+        position_m: f64,
+    },
+
+    /// Too few data rows to make a recording or profile.
+    #[error("{origin}{rows} data row(s); at least {needed} are needed")]
+    TooFewRows {
+        origin: Origin,
+        rows: usize,
+        needed: usize,
+    },
+
+    /// The vehicle never reaches the stop-speed threshold anywhere in the recording.
+    #[error("{origin}the train never moves: it travels {travel_m} m in {duration_s} s and its speed never reaches {stop_speed_mps} m/s")]
+    NeverMoves {
+        origin: Origin,
+        travel_m: f64,
+        duration_s: f64,
+        stop_speed_mps: f64,
+    },
+
+    /// Columns handed to a writer have different lengths.
+    #[error("cannot write {what}: the columns have different lengths ({lengths:?})")]
+    LengthMismatch {
+        what: &'static str,
+        lengths: Vec<usize>,
+    },
+}
+
+impl IoError {
+    /// The file the error is about, if known.
+    pub fn path(&self) -> Option<&Path> {
+        self.origin().and_then(Origin::path)
+    }
+
+    fn origin(&self) -> Option<&Origin> {
+        use IoError::*;
+        match self {
+            Read { origin, .. }
+            | Write { origin, .. }
+            | TomlSyntax { origin, .. }
+            | MissingTable { origin, .. }
+            | UnknownTable { origin, .. }
+            | UnknownKey { origin, .. }
+            | MissingKey { origin, .. }
+            | WrongType { origin, .. }
+            | OutOfRange { origin, .. }
+            | UnknownRailModel { origin, .. }
+            | Empty { origin }
+            | MissingColumn { origin, .. }
+            | DuplicateColumn { origin, .. }
+            | NoPositionOrSpeed { origin, .. }
+            | Csv { origin, .. }
+            | ShortRow { origin, .. }
+            | InvalidNumber { origin, .. }
+            | NonFinite { origin, .. }
+            | TimeNotIncreasing { origin, .. }
+            | NonUniformSampleRate { origin, .. }
+            | PositionNotIncreasing { origin, .. }
+            | TooFewRows { origin, .. }
+            | NeverMoves { origin, .. } => Some(origin),
+            InvalidOption { .. } | LengthMismatch { .. } => None,
+        }
+    }
+
+    fn origin_mut(&mut self) -> Option<&mut Origin> {
+        use IoError::*;
+        match self {
+            Read { origin, .. }
+            | Write { origin, .. }
+            | TomlSyntax { origin, .. }
+            | MissingTable { origin, .. }
+            | UnknownTable { origin, .. }
+            | UnknownKey { origin, .. }
+            | MissingKey { origin, .. }
+            | WrongType { origin, .. }
+            | OutOfRange { origin, .. }
+            | UnknownRailModel { origin, .. }
+            | Empty { origin }
+            | MissingColumn { origin, .. }
+            | DuplicateColumn { origin, .. }
+            | NoPositionOrSpeed { origin, .. }
+            | Csv { origin, .. }
+            | ShortRow { origin, .. }
+            | InvalidNumber { origin, .. }
+            | NonFinite { origin, .. }
+            | TimeNotIncreasing { origin, .. }
+            | NonUniformSampleRate { origin, .. }
+            | PositionNotIncreasing { origin, .. }
+            | TooFewRows { origin, .. }
+            | NeverMoves { origin, .. } => Some(origin),
+            InvalidOption { .. } | LengthMismatch { .. } => None,
+        }
+    }
+
+    /// Names the file in an error that came from parsing text without one (for example
+    /// [`crate::parse_model_from_table`] on a table the caller read); an error that already
+    /// names a file keeps it.
+    pub fn with_path(mut self, path: &Path) -> IoError {
+        if let Some(origin) = self.origin_mut() {
+            if origin.0.is_none() {
+                origin.0 = Some(path.to_path_buf());
+            }
+        }
+        self
+    }
+}

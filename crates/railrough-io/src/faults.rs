@@ -1,0 +1,481 @@
+//! Faults inside an otherwise usable recording: dropouts, NaN runs, clipping, stops,
+//! reversing.
+//!
+//! A fault marks a run of samples (and the stretch of track under them) that the pipeline
+//! must exclude; the rest of the recording stays usable. See the crate docs for which
+//! conditions are faults and which are fatal errors.
+
+use std::collections::VecDeque;
+
+use serde::Serialize;
+
+use crate::error::IoError;
+use crate::recording::Recording;
+
+/// What is wrong with a run of samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultKind {
+    /// A time gap (dropout): an interval longer than [`FaultOptions::gap_factor`] times the
+    /// sample interval. The two samples around the gap are kept, but no segment may span
+    /// the gap.
+    Gap,
+    /// Acceleration samples that are NaN or infinite.
+    NonFinite,
+    /// Acceleration stuck at one value for at least [`FaultOptions::clip_min_run`] samples
+    /// (saturation, or a sensor that stopped updating).
+    Clipped,
+    /// Speed below [`FaultOptions::stop_speed_mps`], averaged over
+    /// [`FaultOptions::stop_window_s`]: a stop or near-stop.
+    Stopped,
+    /// Position below the largest position reached before (the vehicle reversed, or the
+    /// position signal jumped back): the track under these samples was already covered.
+    Reversing,
+}
+
+impl FaultKind {
+    /// The lowercase name used in reports (`gap`, `nonfinite`, `clipped`, `stopped`,
+    /// `reversing`).
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultKind::Gap => "gap",
+            FaultKind::NonFinite => "nonfinite",
+            FaultKind::Clipped => "clipped",
+            FaultKind::Stopped => "stopped",
+            FaultKind::Reversing => "reversing",
+        }
+    }
+}
+
+/// One fault: the samples `start_index..end_index` (0-based row indices, end exclusive)
+/// and the stretch of track `start_m..=end_m` under them are affected.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fault {
+    pub kind: FaultKind,
+    /// First affected sample (0-based index of the data row).
+    pub start_index: usize,
+    /// One past the last affected sample.
+    pub end_index: usize,
+    /// Lowest track position affected, m. For a gap: the position before the gap.
+    pub start_m: f64,
+    /// Highest track position affected, m. For a gap: the position after the gap.
+    pub end_m: f64,
+    /// A one-line description with the values involved.
+    pub detail: String,
+}
+
+/// Thresholds of fault detection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultOptions {
+    /// An interval longer than this many sample intervals is a gap. Default 1.5: half a
+    /// missing sample is far beyond any timing jitter a logger has.
+    pub gap_factor: f64,
+    /// This many identical consecutive acceleration values or more are a clipped run.
+    /// Default 8: a quantised but live accelerometer signal does not repeat one value 8
+    /// times at the sample rates ABA is recorded at, while saturation holds for far longer.
+    pub clip_min_run: usize,
+    /// Speeds below this are a stop, m/s. Default 0.5 m/s (1.8 km/h, below walking pace):
+    /// ABA scales with speed squared, so there it is ~60 dB below its level at 20 m/s.
+    pub stop_speed_mps: f64,
+    /// The speed compared with `stop_speed_mps` is the mean over this trailing window, s.
+    /// Default 0.1 s, long enough to average out position quantisation (1 mm steps at
+    /// 0.5 m/s are 50 steps) and short next to a stop.
+    pub stop_window_s: f64,
+}
+
+impl Default for FaultOptions {
+    fn default() -> Self {
+        FaultOptions {
+            gap_factor: 1.5,
+            clip_min_run: 8,
+            stop_speed_mps: 0.5,
+            stop_window_s: 0.1,
+        }
+    }
+}
+
+impl FaultOptions {
+    /// Checks that every threshold is in its allowed range.
+    pub fn validate(&self) -> Result<(), IoError> {
+        if !(self.gap_factor.is_finite() && self.gap_factor > 1.0) {
+            return Err(IoError::InvalidOption {
+                option: "gap_factor",
+                value: self.gap_factor,
+                allowed: "> 1 and finite",
+            });
+        }
+        if self.clip_min_run < 2 {
+            return Err(IoError::InvalidOption {
+                option: "clip_min_run",
+                value: self.clip_min_run as f64,
+                allowed: ">= 2 samples",
+            });
+        }
+        if !(self.stop_speed_mps.is_finite() && self.stop_speed_mps >= 0.0) {
+            return Err(IoError::InvalidOption {
+                option: "stop_speed_mps",
+                value: self.stop_speed_mps,
+                allowed: ">= 0 m/s and finite",
+            });
+        }
+        if !(self.stop_window_s.is_finite() && self.stop_window_s >= 0.0) {
+            return Err(IoError::InvalidOption {
+                option: "stop_window_s",
+                value: self.stop_window_s,
+                allowed: ">= 0 s and finite",
+            });
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Run {
+    start: usize,
+    start_m: f64,
+    last_m: f64,
+}
+
+#[derive(Debug, Clone)]
+struct ClipRun {
+    start: usize,
+    bits: u64,
+    value: f64,
+    start_m: f64,
+    last_m: f64,
+}
+
+#[derive(Debug, Clone)]
+struct ReverseRun {
+    start: usize,
+    min_m: f64,
+}
+
+/// Finds faults sample by sample, so that a streamed recording is scanned with bounded
+/// memory (a trailing window of `stop_window_s`).
+///
+/// Push samples in order with [`FaultScanner::push`]; collect the faults that have ended with
+/// [`FaultScanner::take_faults`]; [`FaultScanner::finish`] ends the open runs. Time and
+/// position are expected finite and time strictly increasing, as the readers guarantee.
+#[derive(Debug, Clone)]
+pub struct FaultScanner {
+    opts: FaultOptions,
+    dt: f64,
+    window: usize,
+    index: usize,
+    prev_t: f64,
+    history: VecDeque<(f64, f64)>,
+    nonfinite: Option<Run>,
+    clip: Option<ClipRun>,
+    stop: Option<Run>,
+    stop_min_speed: f64,
+    reverse: Option<ReverseRun>,
+    running_max_m: f64,
+    moved: bool,
+    done: Vec<Fault>,
+}
+
+impl FaultScanner {
+    /// A scanner for a recording with the nominal sample interval `sample_interval_s` (s).
+    ///
+    /// Fails when an option is out of range or the interval is not > 0 and finite.
+    pub fn new(sample_interval_s: f64, opts: FaultOptions) -> Result<FaultScanner, IoError> {
+        opts.validate()?;
+        if !(sample_interval_s.is_finite() && sample_interval_s > 0.0) {
+            return Err(IoError::InvalidOption {
+                option: "sample_interval_s",
+                value: sample_interval_s,
+                allowed: "> 0 s and finite",
+            });
+        }
+        // At least one sample back, so that a speed exists from the second sample on.
+        let window = ((opts.stop_window_s / sample_interval_s).round() as usize).max(1);
+        Ok(FaultScanner {
+            opts,
+            dt: sample_interval_s,
+            window,
+            index: 0,
+            prev_t: f64::NAN,
+            history: VecDeque::with_capacity(window + 1),
+            nonfinite: None,
+            clip: None,
+            stop: None,
+            stop_min_speed: f64::INFINITY,
+            reverse: None,
+            running_max_m: f64::NEG_INFINITY,
+            moved: false,
+            done: Vec::new(),
+        })
+    }
+
+    /// The gap threshold, s: intervals longer than this are [`FaultKind::Gap`].
+    pub fn gap_threshold_s(&self) -> f64 {
+        self.opts.gap_factor * self.dt
+    }
+
+    /// Number of samples pushed so far.
+    pub fn samples(&self) -> usize {
+        self.index
+    }
+
+    /// Whether any sample so far had a (windowed) speed at or above the stop speed.
+    pub fn has_moved(&self) -> bool {
+        self.moved
+    }
+
+    /// Every fault touching a sample before this index has been found (returned by
+    /// [`FaultScanner::take_faults`] or waiting there); samples from here on may still
+    /// turn out to belong to a fault that is not over yet.
+    pub fn settled_end(&self) -> usize {
+        let mut end = self.index;
+        if self.index == 1 {
+            // The first sample's speed is decided by the second.
+            end = 0;
+        }
+        for start in [
+            self.nonfinite.as_ref().map(|r| r.start),
+            self.clip.as_ref().map(|r| r.start),
+            self.stop.as_ref().map(|r| r.start),
+            self.reverse.as_ref().map(|r| r.start),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            end = end.min(start);
+        }
+        end
+    }
+
+    /// Scans the next sample: time (s), acceleration (m/s^2), position (m).
+    pub fn push(&mut self, time_s: f64, accel_mps2: f64, position_m: f64) {
+        let i = self.index;
+        self.gap(i, time_s, position_m);
+        self.nonfinite(i, accel_mps2, position_m);
+        self.clipped(i, accel_mps2, position_m);
+        self.reversing(i, position_m);
+        self.stopped(i, time_s, position_m);
+        self.prev_t = time_s;
+        self.index += 1;
+    }
+
+    fn gap(&mut self, i: usize, t: f64, x: f64) {
+        if i == 0 {
+            return;
+        }
+        let interval = t - self.prev_t;
+        if interval > self.gap_threshold_s() {
+            let prev_x = self.history.back().map_or(x, |&(_, px)| px);
+            let missing = (interval / self.dt).round() - 1.0;
+            self.done.push(Fault {
+                kind: FaultKind::Gap,
+                start_index: i - 1,
+                end_index: i + 1,
+                start_m: prev_x.min(x),
+                end_m: prev_x.max(x),
+                detail: format!(
+                    "time gap of {interval} s (about {missing} missing samples) from t = {} s to {t} s",
+                    self.prev_t
+                ),
+            });
+        }
+    }
+
+    fn nonfinite(&mut self, i: usize, a: f64, x: f64) {
+        if !a.is_finite() {
+            match &mut self.nonfinite {
+                Some(run) => run.last_m = x,
+                None => {
+                    self.nonfinite = Some(Run {
+                        start: i,
+                        start_m: x,
+                        last_m: x,
+                    })
+                }
+            }
+        } else if let Some(run) = self.nonfinite.take() {
+            self.done.push(nonfinite_fault(run, i));
+        }
+    }
+
+    fn clipped(&mut self, i: usize, a: f64, x: f64) {
+        if let Some(run) = &mut self.clip {
+            if a.is_finite() && a.to_bits() == run.bits {
+                run.last_m = x;
+                return;
+            }
+        }
+        if let Some(run) = self.clip.take() {
+            if i - run.start >= self.opts.clip_min_run {
+                self.done.push(clip_fault(run, i));
+            }
+        }
+        if a.is_finite() {
+            self.clip = Some(ClipRun {
+                start: i,
+                bits: a.to_bits(),
+                value: a,
+                start_m: x,
+                last_m: x,
+            });
+        }
+    }
+
+    fn reversing(&mut self, i: usize, x: f64) {
+        if x < self.running_max_m {
+            match &mut self.reverse {
+                Some(run) => run.min_m = run.min_m.min(x),
+                None => self.reverse = Some(ReverseRun { start: i, min_m: x }),
+            }
+        } else {
+            if let Some(run) = self.reverse.take() {
+                self.done.push(reverse_fault(run, i, self.running_max_m));
+            }
+            self.running_max_m = x;
+        }
+    }
+
+    fn stopped(&mut self, i: usize, t: f64, x: f64) {
+        if let Some(&(t0, x0)) = self.history.front() {
+            let speed = (x - x0) / (t - t0);
+            // NaN compares as stopped: a speed that cannot be computed is no evidence of
+            // motion.
+            let stopped = !(speed >= self.opts.stop_speed_mps);
+            if stopped {
+                self.stop_min_speed = self.stop_min_speed.min(speed);
+                match &mut self.stop {
+                    Some(run) => run.last_m = x,
+                    None => {
+                        // The first sample has no speed of its own and takes the second's.
+                        let (start, start_m) = if i == 1 { (0, x0) } else { (i, x) };
+                        self.stop = Some(Run {
+                            start,
+                            start_m,
+                            last_m: x,
+                        });
+                    }
+                }
+            } else {
+                self.moved = true;
+                if let Some(run) = self.stop.take() {
+                    let fault = stop_fault(run, i, self.stop_min_speed, self.opts.stop_speed_mps);
+                    self.done.push(fault);
+                    self.stop_min_speed = f64::INFINITY;
+                }
+            }
+        }
+        self.history.push_back((t, x));
+        if self.history.len() > self.window {
+            self.history.pop_front();
+        }
+    }
+
+    /// Faults that have ended so far and were not taken before, ordered by start index.
+    pub fn take_faults(&mut self) -> Vec<Fault> {
+        let mut faults = std::mem::take(&mut self.done);
+        sort_faults(&mut faults);
+        faults
+    }
+
+    /// Ends every open run at the last sample and returns the faults not taken before.
+    pub fn finish(&mut self) -> Vec<Fault> {
+        let end = self.index;
+        if let Some(run) = self.nonfinite.take() {
+            self.done.push(nonfinite_fault(run, end));
+        }
+        if let Some(run) = self.clip.take() {
+            if end - run.start >= self.opts.clip_min_run {
+                self.done.push(clip_fault(run, end));
+            }
+        }
+        if let Some(run) = self.reverse.take() {
+            self.done.push(reverse_fault(run, end, self.running_max_m));
+        }
+        if let Some(run) = self.stop.take() {
+            let fault = stop_fault(run, end, self.stop_min_speed, self.opts.stop_speed_mps);
+            self.done.push(fault);
+        }
+        self.take_faults()
+    }
+}
+
+pub(crate) fn sort_faults(faults: &mut [Fault]) {
+    faults.sort_by(|a, b| {
+        (a.start_index, a.end_index, a.kind).cmp(&(b.start_index, b.end_index, b.kind))
+    });
+}
+
+fn nonfinite_fault(run: Run, end: usize) -> Fault {
+    Fault {
+        kind: FaultKind::NonFinite,
+        start_index: run.start,
+        end_index: end,
+        start_m: run.start_m.min(run.last_m),
+        end_m: run.start_m.max(run.last_m),
+        detail: format!(
+            "{} acceleration sample(s) are NaN or infinite",
+            end - run.start
+        ),
+    }
+}
+
+fn clip_fault(run: ClipRun, end: usize) -> Fault {
+    Fault {
+        kind: FaultKind::Clipped,
+        start_index: run.start,
+        end_index: end,
+        start_m: run.start_m.min(run.last_m),
+        end_m: run.start_m.max(run.last_m),
+        detail: format!(
+            "acceleration stuck at {} m/s^2 for {} sample(s)",
+            run.value,
+            end - run.start
+        ),
+    }
+}
+
+fn reverse_fault(run: ReverseRun, end: usize, max_m: f64) -> Fault {
+    Fault {
+        kind: FaultKind::Reversing,
+        start_index: run.start,
+        end_index: end,
+        start_m: run.min_m,
+        end_m: max_m,
+        detail: format!(
+            "position goes back {} m, from {max_m} m to {} m, over {} sample(s)",
+            max_m - run.min_m,
+            run.min_m,
+            end - run.start
+        ),
+    }
+}
+
+fn stop_fault(run: Run, end: usize, min_speed: f64, stop_speed: f64) -> Fault {
+    Fault {
+        kind: FaultKind::Stopped,
+        start_index: run.start,
+        end_index: end,
+        start_m: run.start_m.min(run.last_m),
+        end_m: run.start_m.max(run.last_m),
+        detail: format!(
+            "speed below {stop_speed} m/s for {} sample(s) (lowest {min_speed} m/s)",
+            end - run.start
+        ),
+    }
+}
+
+/// All faults of a whole recording, with default thresholds, ordered by start index.
+///
+/// The recording's [`Recording::sample_rate_hz`] sets the gap threshold. The readers already
+/// put this list in [`Recording::faults`]; this is for recordings built in memory.
+pub fn scan_faults(rec: &Recording) -> Result<Vec<Fault>, IoError> {
+    scan_faults_with(rec, &FaultOptions::default())
+}
+
+/// All faults of a whole recording with the given thresholds, ordered by start index.
+pub fn scan_faults_with(rec: &Recording, opts: &FaultOptions) -> Result<Vec<Fault>, IoError> {
+    let mut scanner = FaultScanner::new(1.0 / rec.sample_rate_hz, opts.clone())?;
+    for ((&t, &a), &x) in rec.time_s.iter().zip(&rec.accel_mps2).zip(&rec.position_m) {
+        scanner.push(t, a, x);
+    }
+    Ok(scanner.finish())
+}

@@ -1,0 +1,389 @@
+//! The model file: `[vehicle]` and `[track]` tables in TOML (INTERFACE.md, "Model file").
+
+use std::path::Path;
+
+use railrough_dynamics::{Model, RailModel, Track, Vehicle};
+
+use crate::error::{IoError, Origin};
+
+/// Keys of the `[vehicle]` table, in file order.
+pub const VEHICLE_KEYS: &[&str] = &[
+    "wheel_mass",
+    "bogie_mass",
+    "suspension_stiffness",
+    "suspension_damping",
+    "wheel_diameter",
+];
+
+/// Keys of the `[track]` table, in file order.
+pub const TRACK_KEYS: &[&str] = &[
+    "model",
+    "contact_stiffness",
+    "rail_mass",
+    "rail_bending_stiffness",
+    "foundation_stiffness",
+    "foundation_damping",
+];
+
+/// The tables of a model file.
+pub const MODEL_TABLES: &[&str] = &["vehicle", "track"];
+
+/// Allowed range of a model number.
+#[derive(Clone, Copy)]
+enum Range {
+    /// Strictly positive and finite.
+    Positive,
+    /// Zero or positive, finite.
+    NonNegative,
+}
+
+/// Reads and validates a model file.
+///
+/// Errors name the file, and the table and key at fault (see [`parse_model`]).
+pub fn read_model(path: &Path) -> Result<Model, IoError> {
+    let text = std::fs::read_to_string(path).map_err(|source| IoError::Read {
+        origin: Origin::file(path),
+        source,
+    })?;
+    parse_model(&text).map_err(|e| e.with_path(path))
+}
+
+/// Parses and validates model-file text.
+///
+/// Only the `[vehicle]` and `[track]` tables and their keys (see [`VEHICLE_KEYS`],
+/// [`TRACK_KEYS`]) are allowed. Integers are accepted where numbers are expected. Masses,
+/// stiffnesses and the wheel diameter must be > 0 and finite; suspension damping must be
+/// >= 0 and finite (an undamped primary suspension is physical); foundation damping must be
+/// > 0 and finite, because with none the rail receptance of the Euler-Winkler beam is
+/// infinite at the cut-on frequency sqrt(k_f / m_r).
+pub fn parse_model(text: &str) -> Result<Model, IoError> {
+    let table = parse_toml_table(text)?;
+    parse_model_from_table(&table, &[])
+}
+
+/// Parses TOML text into a table, turning a syntax error into [`IoError::TomlSyntax`] with a
+/// 1-based line and column.
+pub fn parse_toml_table(text: &str) -> Result<toml::Table, IoError> {
+    text.parse::<toml::Table>().map_err(|e| {
+        let (line, column) = match e.span() {
+            Some(span) => line_column(text, span.start),
+            None => (1, 1),
+        };
+        IoError::TomlSyntax {
+            origin: Origin::default(),
+            line,
+            column,
+            message: e.message().trim().to_string(),
+        }
+    })
+}
+
+/// Reads a TOML file into a table (for files such as the simulation file that hold a model
+/// and more); errors name the file.
+pub fn read_toml_table(path: &Path) -> Result<toml::Table, IoError> {
+    let text = std::fs::read_to_string(path).map_err(|source| IoError::Read {
+        origin: Origin::file(path),
+        source,
+    })?;
+    parse_toml_table(&text).map_err(|e| e.with_path(path))
+}
+
+fn line_column(text: &str, byte: usize) -> (usize, usize) {
+    let byte = byte.min(text.len());
+    let before = text.as_bytes().get(..byte).unwrap_or_default();
+    let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+    let line_start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    // Count characters, not bytes, so that the column matches what an editor shows.
+    let column = 1 + String::from_utf8_lossy(&before[line_start..])
+        .chars()
+        .count();
+    (line, column)
+}
+
+/// Builds a model from an already parsed TOML table.
+///
+/// The top level may hold `[vehicle]`, `[track]` and the tables named in
+/// `allowed_extra_tables` (whose contents are not checked here: the simulate command reuses
+/// this with `&["run", "roughness"]` and checks those itself, for example with
+/// [`check_keys`] and [`required_number`]). Errors carry no path; add it with
+/// [`IoError::with_path`].
+pub fn parse_model_from_table(
+    table: &toml::Table,
+    allowed_extra_tables: &[&str],
+) -> Result<Model, IoError> {
+    let mut allowed_tables: Vec<&str> = MODEL_TABLES.to_vec();
+    allowed_tables.extend_from_slice(allowed_extra_tables);
+    for (key, value) in table {
+        if allowed_tables.contains(&key.as_str()) {
+            if !value.is_table() {
+                return Err(IoError::WrongType {
+                    origin: Origin::default(),
+                    table: String::new(),
+                    key: key.clone(),
+                    expected: "a table",
+                    found: value.type_str(),
+                });
+            }
+        } else if value.is_table() {
+            return Err(IoError::UnknownTable {
+                origin: Origin::default(),
+                table: key.clone(),
+                allowed: to_strings(&allowed_tables),
+            });
+        } else {
+            return Err(IoError::UnknownKey {
+                origin: Origin::default(),
+                table: String::new(),
+                key: key.clone(),
+                allowed: to_strings(&allowed_tables),
+            });
+        }
+    }
+
+    let vehicle = sub_table(table, "vehicle")?;
+    check_keys(vehicle, "vehicle", VEHICLE_KEYS)?;
+    let track = sub_table(table, "track")?;
+    check_keys(track, "track", TRACK_KEYS)?;
+
+    let v = |key: &str, range: Range| checked_number(vehicle, "vehicle", key, range);
+    let t = |key: &str, range: Range| checked_number(track, "track", key, range);
+
+    let vehicle = Vehicle {
+        m_w: v("wheel_mass", Range::Positive)?,
+        m_b: v("bogie_mass", Range::Positive)?,
+        k1: v("suspension_stiffness", Range::Positive)?,
+        c1: v("suspension_damping", Range::NonNegative)?,
+        wheel_diameter: v("wheel_diameter", Range::Positive)?,
+    };
+    let model = match track.get("model") {
+        None => RailModel::default(),
+        Some(toml::Value::String(name)) => toml::Value::String(name.clone())
+            .try_into::<RailModel>()
+            .map_err(|_| IoError::UnknownRailModel {
+                origin: Origin::default(),
+                name: name.clone(),
+                allowed: to_strings(RailModel::NAMES),
+            })?,
+        Some(other) => {
+            return Err(IoError::WrongType {
+                origin: Origin::default(),
+                table: "track".into(),
+                key: "model".into(),
+                expected: "a string naming the rail model",
+                found: other.type_str(),
+            })
+        }
+    };
+    let c_f = t("foundation_damping", Range::Positive).map_err(|e| match e {
+        IoError::OutOfRange {
+            origin,
+            table,
+            key,
+            value,
+            allowed,
+            ..
+        } => IoError::OutOfRange {
+            origin,
+            table,
+            key,
+            value,
+            allowed,
+            reason: "; without foundation damping the rail receptance is infinite at the \
+                     cut-on frequency sqrt(foundation_stiffness / rail_mass)",
+        },
+        other => other,
+    })?;
+    let track = Track {
+        model,
+        k_h: t("contact_stiffness", Range::Positive)?,
+        m_r: t("rail_mass", Range::Positive)?,
+        ei: t("rail_bending_stiffness", Range::Positive)?,
+        k_f: t("foundation_stiffness", Range::Positive)?,
+        c_f,
+    };
+    Ok(Model { vehicle, track })
+}
+
+fn to_strings(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+fn sub_table<'a>(table: &'a toml::Table, name: &str) -> Result<&'a toml::Table, IoError> {
+    match table.get(name) {
+        Some(toml::Value::Table(t)) => Ok(t),
+        Some(other) => Err(IoError::WrongType {
+            origin: Origin::default(),
+            table: String::new(),
+            key: name.into(),
+            expected: "a table",
+            found: other.type_str(),
+        }),
+        None => Err(IoError::MissingTable {
+            origin: Origin::default(),
+            table: name.into(),
+        }),
+    }
+}
+
+/// Fails with [`IoError::UnknownKey`] on the first key of `table` (named `table_name` in the
+/// message) that is not in `allowed`.
+pub fn check_keys(table: &toml::Table, table_name: &str, allowed: &[&str]) -> Result<(), IoError> {
+    match table.keys().find(|k| !allowed.contains(&k.as_str())) {
+        Some(key) => Err(IoError::UnknownKey {
+            origin: Origin::default(),
+            table: table_name.into(),
+            key: key.clone(),
+            allowed: to_strings(allowed),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The number under `key`, or `None` when the key is absent; integers are converted.
+///
+/// Fails with [`IoError::WrongType`] for a value that is not a number. No range check: the
+/// caller knows the range.
+pub fn optional_number(
+    table: &toml::Table,
+    table_name: &str,
+    key: &str,
+) -> Result<Option<f64>, IoError> {
+    match table.get(key) {
+        None => Ok(None),
+        Some(toml::Value::Float(x)) => Ok(Some(*x)),
+        // Integers up to 2^53 convert exactly; a larger one rounds to the nearest double,
+        // which is what a user writing `1350000000000000000` for a stiffness means.
+        Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
+        Some(other) => Err(IoError::WrongType {
+            origin: Origin::default(),
+            table: table_name.into(),
+            key: key.into(),
+            expected: "a number",
+            found: other.type_str(),
+        }),
+    }
+}
+
+/// The number under `key`; fails with [`IoError::MissingKey`] when it is absent.
+pub fn required_number(table: &toml::Table, table_name: &str, key: &str) -> Result<f64, IoError> {
+    optional_number(table, table_name, key)?.ok_or_else(|| IoError::MissingKey {
+        origin: Origin::default(),
+        table: table_name.into(),
+        key: key.into(),
+    })
+}
+
+/// The string under `key`, or `None` when the key is absent.
+pub fn optional_string<'a>(
+    table: &'a toml::Table,
+    table_name: &str,
+    key: &str,
+) -> Result<Option<&'a str>, IoError> {
+    match table.get(key) {
+        None => Ok(None),
+        Some(toml::Value::String(s)) => Ok(Some(s)),
+        Some(other) => Err(IoError::WrongType {
+            origin: Origin::default(),
+            table: table_name.into(),
+            key: key.into(),
+            expected: "a string",
+            found: other.type_str(),
+        }),
+    }
+}
+
+/// A required number that must be > 0 and finite; fails with [`IoError::OutOfRange`].
+pub fn required_positive(table: &toml::Table, table_name: &str, key: &str) -> Result<f64, IoError> {
+    checked_number(table, table_name, key, Range::Positive)
+}
+
+fn checked_number(
+    table: &toml::Table,
+    table_name: &str,
+    key: &str,
+    range: Range,
+) -> Result<f64, IoError> {
+    let value = required_number(table, table_name, key)?;
+    let (ok, allowed) = match range {
+        Range::Positive => (value.is_finite() && value > 0.0, "> 0 and finite"),
+        Range::NonNegative => (value.is_finite() && value >= 0.0, ">= 0 and finite"),
+    };
+    if ok {
+        Ok(value)
+    } else {
+        Err(IoError::OutOfRange {
+            origin: Origin::default(),
+            table: table_name.into(),
+            key: key.into(),
+            value,
+            allowed,
+            reason: "",
+        })
+    }
+}
+
+/// Writes a model as model-file TOML that [`parse_model`] reads back to the same values,
+/// bit for bit.
+///
+/// Numbers use Rust's shortest round-trip formatting, always with a `.` or an exponent so
+/// that TOML reads them as floats; NaN and infinities (which no valid model holds) are
+/// written as TOML's `nan` and `inf`, which [`parse_model`] then rejects by range.
+pub fn model_to_toml(model: &Model) -> String {
+    let v = &model.vehicle;
+    let t = &model.track;
+    let mut s = String::new();
+    s.push_str("[vehicle]\n");
+    line(&mut s, "wheel_mass", v.m_w, "kg, unsprung mass per wheel");
+    line(
+        &mut s,
+        "bogie_mass",
+        v.m_b,
+        "kg, sprung mass above the primary suspension",
+    );
+    line(&mut s, "suspension_stiffness", v.k1, "N/m");
+    line(&mut s, "suspension_damping", v.c1, "N s/m");
+    line(&mut s, "wheel_diameter", v.wheel_diameter, "m");
+    s.push_str("\n[track]\n");
+    s.push_str(&format!("model = \"{}\"\n", t.model.name()));
+    line(
+        &mut s,
+        "contact_stiffness",
+        t.k_h,
+        "N/m, linearised wheel-rail contact",
+    );
+    line(&mut s, "rail_mass", t.m_r, "kg/m");
+    line(&mut s, "rail_bending_stiffness", t.ei, "N m^2");
+    line(
+        &mut s,
+        "foundation_stiffness",
+        t.k_f,
+        "N/m^2, per metre of rail",
+    );
+    line(
+        &mut s,
+        "foundation_damping",
+        t.c_f,
+        "N s/m^2, per metre of rail",
+    );
+    s
+}
+
+fn line(s: &mut String, key: &str, value: f64, unit: &str) {
+    s.push_str(&format!("{key} = {} # {unit}\n", toml_float(value)));
+}
+
+/// A TOML float literal that reads back as exactly `x`.
+pub(crate) fn toml_float(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        // Debug formatting is the shortest round-trip representation and always contains a
+        // `.` or an exponent (`600.0`, `1e-7`, `1e16`), which TOML requires of a float.
+        format!("{x:?}")
+    }
+}
