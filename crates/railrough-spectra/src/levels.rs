@@ -392,6 +392,10 @@ mod tests {
     use crate::band::bands_from_to;
     use approx::assert_relative_eq;
 
+    fn is_minus_inf(x: f64) -> bool {
+        x.is_infinite() && x.is_sign_negative()
+    }
+
     #[test]
     fn db_conversions_round_trip_and_anchor() {
         // 0 dB re 1 um is a mean square of 1e-12 m^2; rounding only.
@@ -400,7 +404,7 @@ mod tests {
         for l in [-30.0, -11.0, 0.9, 17.1, 35.0] {
             assert_relative_eq!(mean_square_to_db(db_to_mean_square(l)), l, epsilon = 1e-12);
         }
-        assert_eq!(mean_square_to_db(0.0), f64::NEG_INFINITY);
+        assert!(is_minus_inf(mean_square_to_db(0.0)));
         assert_eq!(
             db_to_mean_square(f64::NEG_INFINITY).to_bits(),
             0f64.to_bits()
@@ -416,7 +420,7 @@ mod tests {
         // 10 lg((1 + 10) / 2) = 7.4036 dB; rounding only.
         assert_relative_eq!(avg[0], 10.0 * (5.5f64).log10(), epsilon = 1e-12);
         assert_relative_eq!(avg[1], 10.0, epsilon = 1e-12);
-        assert_eq!(avg[2], f64::NEG_INFINITY);
+        assert!(is_minus_inf(avg[2]));
         // A silent spectrum halves the energy: -3.0103 dB.
         let c = [f64::NEG_INFINITY];
         let avg = energy_average_db(&[&[5.0][..], &c]).unwrap();
@@ -456,7 +460,7 @@ mod tests {
         let err = band_levels(&psd, 0.25, &[Band::new(14)]).unwrap_err();
         assert!(matches!(err, SpectraError::BandOutsideGrid { .. }), "{err}");
         let l = band_levels(&psd, 0.25, &[Band::new(13)]).unwrap();
-        assert_eq!(l[0], f64::NEG_INFINITY);
+        assert!(is_minus_inf(l[0]));
         let mut bad = psd.clone();
         bad[3] = -1e-20;
         assert!(matches!(

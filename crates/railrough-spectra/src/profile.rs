@@ -6,17 +6,18 @@ use serde::Serialize;
 
 use crate::error::SpectraError;
 
-/// Half the interpolation kernel length in samples (the kernel spans 16 samples).
-const HALF_TAPS: usize = 8;
+/// Half the interpolation kernel length in samples (the kernel spans 32 samples).
+const HALF_TAPS: usize = 16;
 const TAPS: usize = 2 * HALF_TAPS;
 /// Fractional positions tabulated between two samples; weights in between are linear in the
 /// table, which adds less than 1e-6 relative error.
 const PHASES: usize = 512;
-/// Kaiser window shape. With 16 taps this keeps the interpolation error of a sinusoid below
-/// 3.5e-5 of its amplitude from DC up to 4 samples per wavelength (0.5 of Nyquist) and
-/// below 1e-3 at 3 samples per wavelength; chosen by scanning beta for the smallest worst-case
-/// error over that range.
-const KAISER_BETA: f64 = 9.0;
+/// Kaiser window shape. With 32 taps this keeps the interpolation error of a sinusoid below
+/// 1.3e-5 of its amplitude from DC up to 2.5 samples per wavelength (0.8 of Nyquist); chosen
+/// by scanning beta (and 16, 24 or 32 taps) for the smallest worst-case error over that
+/// range. 16 taps reached only 4 samples per wavelength at that accuracy, too few for a
+/// profile synthesised up to the 0.8 mm band at 0.25 mm spacing.
+const KAISER_BETA: f64 = 10.0;
 
 /// A roughness profile sampled at uniform spacing: sample i is at position `i dx_m` m.
 ///
@@ -162,15 +163,16 @@ impl Profile {
 
     /// Roughness at position `x_m` (m), by band-limited interpolation.
     ///
-    /// The kernel is a Kaiser-windowed sinc over 16 samples (`beta` = 9), tabulated at 512
-    /// fractional positions. It returns the samples themselves at sample positions (to
-    /// the rounding of `x_m / dx_m`, which snaps to the sample) and interpolates a sinusoid with an error below 3.5e-5 of its
-    /// amplitude down to 4 samples per wavelength (3 mm at 0.5 mm spacing has 6), so the
-    /// shortest bands survive.
+    /// The kernel is a Kaiser-windowed sinc over 32 samples (`beta` = 10), tabulated at 512
+    /// fractional positions. It returns the samples themselves at sample positions (positions
+    /// within rounding of a sample snap to it) and interpolates a sinusoid with an error below
+    /// 1.3e-5 of its amplitude down to 2.5 samples per wavelength (3 mm at 0.5 mm spacing has
+    /// 6; the 0.8 mm band's short edge at 0.25 mm spacing has 2.8), so the shortest bands
+    /// survive.
     ///
     /// - Periodic profiles wrap: `at(x) == at(x + length_m())` for any x, negative included.
     /// - Non-periodic profiles clamp: positions before 0 or after [`Profile::length_m`] return
-    ///   the end samples (use [`Profile::checked_at`] to detect that). Within 8 samples of an
+    ///   the end samples (use [`Profile::checked_at`] to detect that). Within 16 samples of an
     ///   end the kernel reads a mirror image of the profile, which is less accurate there.
     ///
     /// Returns NaN for a NaN position or an empty profile.
@@ -395,22 +397,24 @@ mod tests {
     #[test]
     fn accurate_on_3mm_sinusoid_at_half_mm() {
         // 3 mm wavelength at 0.5 mm spacing: 6 samples per wavelength. The kernel's worst-case
-        // error there is 3.5e-5 of the amplitude; allow 1e-4 (0.0009 dB).
+        // error there is 4.5e-6 of the amplitude (scan in the KAISER_BETA comment); allow 2e-5
+        // (0.0002 dB).
         let (dx, wl, a) = (0.5e-3, 3.0e-3, 2.0e-6);
         let n = 6000; // 3 m: 1000 whole wavelengths, so the periodic profile is seamless.
         let mut rng = ChaCha8Rng::seed_from_u64(RNG_SEED + 1);
         for periodic in [true, false] {
             let p = sinusoid(n, dx, wl, a, 0.3, periodic);
             for _ in 0..20000 {
-                // Non-periodic: stay 8 samples from the ends, where the mirror image is read.
+                // Non-periodic: stay 16 samples (8 mm) from the ends, where the mirror image is
+                // read.
                 let x = if periodic {
                     rng.random::<f64>() * 2.0 * p.length_m() - 0.5 * p.length_m()
                 } else {
-                    0.005 + rng.random::<f64>() * (p.length_m() - 0.01)
+                    0.008 + rng.random::<f64>() * (p.length_m() - 0.016)
                 };
                 let exact = a * (2.0 * PI * x / wl + 0.3).cos();
                 assert!(
-                    (p.at(x) - exact).abs() < 1e-4 * a,
+                    (p.at(x) - exact).abs() < 2e-5 * a,
                     "x = {x}: {} vs {exact}",
                     p.at(x)
                 );
@@ -427,9 +431,10 @@ mod tests {
             assert!((p.at(x) - p.at(x + l)).abs() < 1e-12);
             assert!((p.at(x) - p.at(x - 3.0 * l)).abs() < 1e-12);
         }
-        // Across the seam the interpolation reads samples from both ends.
+        // Across the seam the interpolation reads samples from both ends; 50 samples per
+        // wavelength, kernel error < 1e-5.
         let exact = (2.0 * PI * (l - 2.5e-4) / 0.05).cos();
-        assert!((p.at(l - 2.5e-4) - exact).abs() < 1e-4);
+        assert!((p.at(l - 2.5e-4) - exact).abs() < 2e-5);
         let q = Profile::new(1e-3, vec![1.0, 2.0, 3.0], false).unwrap();
         assert_eq!(q.at(-1.0).to_bits(), 1f64.to_bits());
         assert_eq!(q.at(10.0).to_bits(), 3f64.to_bits());
@@ -447,10 +452,10 @@ mod tests {
         let p = sinusoid(2000, 1e-3, 4e-3, 1.0, 0.1, true);
         let r = p.resampled(0.25e-3).unwrap();
         assert_eq!(r.len(), 8000);
-        // Kernel error at 4 samples per wavelength: 3.5e-5; allow 1e-4.
+        // Kernel error at 4 samples per wavelength: 7e-6; allow 2e-5.
         for (i, v) in r.values_m.iter().enumerate() {
             let exact = (2.0 * PI * i as f64 * r.dx_m / 4e-3 + 0.1).cos();
-            assert!((v - exact).abs() < 1e-4);
+            assert!((v - exact).abs() < 2e-5);
         }
         assert!((r.length_m() - p.length_m()).abs() < 1e-12);
         let q = Profile::new(1e-3, vec![0.0; 11], false).unwrap();

@@ -259,10 +259,8 @@ mod tests {
             vec![f64::NEG_INFINITY, 0.0],
         )
         .unwrap();
-        assert_eq!(
-            silent.interpolated_to(&[Band::new(2)]).unwrap().levels_db[0],
-            f64::NEG_INFINITY
-        );
+        let l = silent.interpolated_to(&[Band::new(2)]).unwrap().levels_db[0];
+        assert!(l.is_infinite() && l.is_sign_negative());
         let empty = BandSpectrum {
             bands: vec![],
             levels_db: vec![],

@@ -121,6 +121,9 @@ impl SynthesisSpec {
 ///   the target in every band that holds at least one whole line, i.e. bands wider than
 ///   about `2/L` (for L = 67 m everything from 2 m down; for a 3.46 m wheel circumference
 ///   the 0.5 m band and shorter). Longer bands are approximated by the few lines they hold.
+/// - Outside the range: the line straddling each outer edge of the band range carries the
+///   share of its width that lies inside, so a little energy (less than one line's worth)
+///   appears in the band just beyond each end; nothing else lies outside the range.
 /// - Zero mean: line 0 is empty and the sample mean is removed.
 ///
 /// # Errors
