@@ -1,1 +1,60 @@
-fn main() {}
+//! `railrough`: rail roughness spectra from axle-box acceleration.
+//!
+//! A thin layer over the library crates: clap parses the command line, each command in
+//! [`commands`] validates its inputs, calls the libraries and writes results. Errors are
+//! printed once, as `error: <message>: <cause>: ...`, and the process exits with status 1.
+//!
+//! To add a command: write `src/commands/<name>.rs` with an `Args` struct (clap `Args`
+//! derive) and `pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()>`, declare the
+//! module in `src/commands/mod.rs`, and add one variant and one match arm to [`Commands`].
+
+mod commands;
+mod plot;
+
+use clap::{Parser, Subcommand};
+use commands::Context;
+use std::process::ExitCode;
+
+/// Rail roughness spectra from axle-box acceleration (Carrigan & Talbot).
+#[derive(Debug, Parser)]
+#[command(name = "railrough", version, about, long_about = None)]
+struct Cli {
+    /// Hide progress messages on standard error (errors are still printed).
+    #[arg(short, long, global = true)]
+    quiet: bool,
+
+    #[command(subcommand)]
+    command: Commands,
+}
+
+#[derive(Debug, Subcommand)]
+enum Commands {
+    /// The vehicle-track model: P2 resonance, static track stiffness and the
+    /// roughness-to-acceleration transfer function |H(f)|.
+    Model(commands::model::Args),
+}
+
+impl Commands {
+    fn run(self, ctx: &Context) -> anyhow::Result<()> {
+        match self {
+            Commands::Model(args) => commands::model::run(args, ctx),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let ctx = Context { quiet: cli.quiet };
+    match cli.command.run(&ctx) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if commands::is_broken_pipe(&e) {
+                // The reader of standard output went away (`railrough model ... | head`):
+                // not an error of ours.
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! One module per subcommand, plus what they share: the run context, number parsers for
+//! clap and standard-output helpers.
+//!
+//! Each command module exposes `Args` (clap `Args` derive; every option's help states its
+//! unit) and `pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()>`.
+
+pub mod model;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::{IsTerminal, Write};
+
+/// Settings shared by all commands (from the global flags).
+#[derive(Debug, Clone, Copy)]
+pub struct Context {
+    /// `-q/--quiet`: no progress output on standard error.
+    pub quiet: bool,
+}
+
+impl Context {
+    /// A progress message on standard error, unless quiet. Standard output is reserved for
+    /// results (and for the JSON document with `--json`).
+    pub fn progress(&self, message: impl std::fmt::Display) {
+        if !self.quiet {
+            eprintln!("{message}");
+        }
+    }
+
+    /// A progress bar on standard error for `len` steps, hidden when quiet or when standard
+    /// error is not a terminal (logs and CI should not fill with redraws).
+    #[allow(dead_code)] // For the long-running commands (simulate, derive, reproduce).
+    pub fn progress_bar(&self, len: u64, what: &str) -> ProgressBar {
+        if self.quiet || !std::io::stderr().is_terminal() {
+            return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
+        }
+        let bar = ProgressBar::new(len);
+        if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta})") {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(what.to_string());
+        bar
+    }
+}
+
+/// Writes `text` to standard output. A closed pipe surfaces as an error that
+/// [`is_broken_pipe`] recognises, so `railrough ... | head` ends quietly.
+pub fn print_stdout(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()?;
+    Ok(())
+}
+
+/// Prints `value` as one pretty JSON document on standard output.
+pub fn print_json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
+    let mut text = serde_json::to_string_pretty(value)?;
+    text.push('\n');
+    print_stdout(&text)
+}
+
+/// Whether an error chain ends in a broken pipe on standard output.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// clap value parser: a finite number greater than zero.
+pub fn positive_f64(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v} is not allowed: the value must be finite and greater than 0"
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positive_f64_accepts_only_finite_positive_numbers() {
+        assert_eq!(positive_f64("20"), Ok(20.0));
+        assert_eq!(positive_f64(" 1e-3 "), Ok(1e-3));
+        for bad in ["0", "-1", "inf", "NaN", "abc", ""] {
+            assert!(positive_f64(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn broken_pipe_is_recognised_through_context() {
+        let e = anyhow::Error::from(std::io::Error::from(std::io::ErrorKind::BrokenPipe))
+            .context("writing the table");
+        assert!(is_broken_pipe(&e));
+        assert!(!is_broken_pipe(&anyhow::anyhow!("other")));
+    }
+}

@@ -1,0 +1,666 @@
+//! Figures: line plots and heatmaps, written as SVG or PNG by the file name's extension.
+//!
+//! Text is drawn with the DejaVu Sans font embedded in the binary (the `dejavu` crate,
+//! registered with plotters' `ab_glyph` backend), so PNG output needs no system fonts and
+//! looks the same on every machine. SVG files name the `sans-serif` family and leave the
+//! rendering to the viewer.
+
+use anyhow::{anyhow, bail, Context as _};
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::FontStyle;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// Size of every figure, pixels (PNG) or SVG user units.
+const SIZE: (u32, u32) = (1000, 640);
+
+/// Colour-blind-safe palette (Okabe & Ito 2008), picked by [`Series::colour`] modulo its
+/// length.
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+    RGBColor(240, 228, 66),
+];
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(dead_code)] // Dashed and markers are for the commands that compare spectra.
+pub enum LineStyle {
+    /// A continuous line.
+    Solid,
+    /// A dashed line.
+    Dashed,
+    /// A filled circle at each point, no line.
+    Markers,
+}
+
+/// One named curve of a line plot.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend entry; an empty name leaves the series out of the legend.
+    pub name: String,
+    /// (x, y) points in data units; non-finite points are skipped.
+    pub points: Vec<(f64, f64)>,
+    /// Line or markers.
+    pub style: LineStyle,
+    /// Index into the palette (taken modulo its length).
+    pub colour: usize,
+}
+
+/// A labelled vertical line at `x` (data units), e.g. a resonance frequency.
+#[derive(Debug, Clone)]
+pub struct Marker {
+    /// Position, x data units.
+    pub x: f64,
+    /// Text drawn beside the line.
+    pub label: String,
+}
+
+/// A line plot: axes labels (with units), series, optional vertical markers.
+#[derive(Debug, Clone)]
+pub struct PlotSpec {
+    /// Title above the plot.
+    pub title: String,
+    /// X axis label, with its unit.
+    pub x_label: String,
+    /// Y axis label, with its unit.
+    pub y_label: String,
+    /// Logarithmic x axis (all x must then be positive).
+    pub log_x: bool,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// Vertical lines.
+    pub markers: Vec<Marker>,
+}
+
+/// A heatmap on a grid of cells: columns along x (for example sections along the track),
+/// rows of categories along y (for example one-third-octave bands), colour = value.
+#[derive(Debug, Clone)]
+#[allow(dead_code)] // Used by the roughness map.
+pub struct HeatmapSpec {
+    /// Title above the plot.
+    pub title: String,
+    /// X axis label, with its unit (for example "position along track (m)").
+    pub x_label: String,
+    /// Y axis label (for example "wavelength band (m)").
+    pub y_label: String,
+    /// Colour bar label, with its unit (for example "level (dB re 1 um)").
+    pub value_label: String,
+    /// Column edges in x data units, increasing; one more than the number of columns.
+    pub x_edges: Vec<f64>,
+    /// Row labels, bottom row first.
+    pub y_labels: Vec<String>,
+    /// values[row][column]; NaN marks a missing cell (drawn light grey).
+    pub values: Vec<Vec<f64>>,
+    /// Colour range (low, high) in value units; `None` uses the finite minimum and maximum.
+    pub range: Option<(f64, f64)>,
+}
+
+/// Output format chosen from the file name.
+enum Format {
+    Svg,
+    Png,
+}
+
+fn format_of(path: &Path) -> anyhow::Result<Format> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("svg") => Ok(Format::Svg),
+        Some("png") => Ok(Format::Png),
+        _ => bail!(
+            "{}: unsupported figure format; the file name must end in .svg or .png",
+            path.display()
+        ),
+    }
+}
+
+/// Registers the embedded font once; plotters looks fonts up by family name.
+fn register_fonts() -> anyhow::Result<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+            .is_ok()
+            && plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold())
+                .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        bail!("the embedded DejaVu font could not be loaded")
+    }
+}
+
+/// Runs `draw` on an SVG or PNG drawing area for `path`, then writes the file.
+fn render(
+    path: &Path,
+    draw_svg: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> anyhow::Result<()>,
+    draw_png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    register_fonts()?;
+    let what = || format!("cannot write the figure {}", path.display());
+    match format_of(path)? {
+        Format::Svg => {
+            let root = SVGBackend::new(path, SIZE).into_drawing_area();
+            draw_svg(root.clone()).with_context(what)?;
+            root.present()
+                .map_err(|e| anyhow!("{e}"))
+                .with_context(what)
+        }
+        Format::Png => {
+            let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+            draw_png(root.clone()).with_context(what)?;
+            root.present()
+                .map_err(|e| anyhow!("{e}"))
+                .with_context(what)
+        }
+    }
+}
+
+/// Writes a line plot to `path` (.svg or .png).
+///
+/// # Errors
+/// An unsupported extension, a series with no finite point, non-positive x on a log axis,
+/// or a file that cannot be written.
+pub fn line_plot(path: &Path, spec: &PlotSpec) -> anyhow::Result<()> {
+    let (x_range, y_range) = data_ranges(spec)?;
+    render(
+        path,
+        |root| draw_line_plot(root, spec, x_range, y_range),
+        |root| draw_line_plot(root, spec, x_range, y_range),
+    )
+}
+
+/// Writes a heatmap with a colour bar to `path` (.svg or .png).
+///
+/// # Errors
+/// Inconsistent dimensions, no finite value, an empty colour range, an unsupported
+/// extension, or a file that cannot be written.
+#[allow(dead_code)] // Used by the roughness map.
+pub fn heatmap(path: &Path, spec: &HeatmapSpec) -> anyhow::Result<()> {
+    let nx = spec.x_edges.len().saturating_sub(1);
+    let ny = spec.y_labels.len();
+    if nx == 0 || ny == 0 {
+        bail!("heatmap needs at least one column and one row");
+    }
+    if spec.x_edges.iter().any(|x| !x.is_finite()) || spec.x_edges.windows(2).any(|w| w[1] <= w[0])
+    {
+        bail!("heatmap column edges must be finite and increasing");
+    }
+    if spec.values.len() != ny || spec.values.iter().any(|r| r.len() != nx) {
+        bail!("heatmap values must have {ny} rows of {nx} columns");
+    }
+    let range = match spec.range {
+        Some(r) => r,
+        None => {
+            let finite = spec.values.iter().flatten().filter(|v| v.is_finite());
+            let lo = finite.clone().copied().fold(f64::INFINITY, f64::min);
+            let hi = finite.copied().fold(f64::NEG_INFINITY, f64::max);
+            if !lo.is_finite() {
+                bail!("heatmap has no finite value to draw");
+            }
+            if hi > lo {
+                (lo, hi)
+            } else {
+                (lo - 1.0, hi + 1.0)
+            }
+        }
+    };
+    if !(range.0.is_finite() && range.1.is_finite() && range.1 > range.0) {
+        bail!("heatmap colour range {range:?} must be finite and increasing");
+    }
+    render(
+        path,
+        |root| draw_heatmap(root, spec, range),
+        |root| draw_heatmap(root, spec, range),
+    )
+}
+
+type Range2 = ((f64, f64), (f64, f64));
+
+/// Axis ranges covering all finite points (and markers), with a 5 % margin in y.
+fn data_ranges(spec: &PlotSpec) -> anyhow::Result<Range2> {
+    let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &spec.series {
+        let mut any = false;
+        for &(px, py) in &s.points {
+            if !(px.is_finite() && py.is_finite()) {
+                continue;
+            }
+            if spec.log_x && px <= 0.0 {
+                bail!(
+                    "series '{}' has x = {px} on a logarithmic axis; x must be positive",
+                    s.name
+                );
+            }
+            any = true;
+            x = (x.0.min(px), x.1.max(px));
+            y = (y.0.min(py), y.1.max(py));
+        }
+        if !any {
+            bail!("series '{}' has no finite point to plot", s.name);
+        }
+    }
+    if spec.series.is_empty() {
+        bail!("a plot needs at least one series");
+    }
+    if x.1 <= x.0 {
+        x = if spec.log_x {
+            (x.0 / 2.0, x.0 * 2.0)
+        } else {
+            (x.0 - 1.0, x.0 + 1.0)
+        };
+    }
+    let pad = if y.1 > y.0 { 0.05 * (y.1 - y.0) } else { 1.0 };
+    Ok((x, (y.0 - pad, y.1 + pad)))
+}
+
+/// Tick label: integers without a decimal point, other values with up to 4 significant
+/// digits and no trailing zeros (so a log axis reads 10, 100, 1000, 0.1).
+fn tick_label(v: &f64) -> String {
+    let v = *v;
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    if (v - v.round()).abs() < 1e-9 * v.abs().max(1.0) && v.abs() < 1e7 {
+        return format!("{}", v.round());
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+fn font(size: u32) -> FontDesc<'static> {
+    ("sans-serif", size).into_font()
+}
+
+fn colour(index: usize) -> RGBColor {
+    PALETTE[index % PALETTE.len()]
+}
+
+fn draw_line_plot<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    spec: &PlotSpec,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> anyhow::Result<()> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    root.fill(&WHITE).map_err(err)?;
+    let mut builder = ChartBuilder::on(&root);
+    builder
+        .caption(&spec.title, font(26))
+        .margin(20)
+        .x_label_area_size(56)
+        .y_label_area_size(80);
+    if spec.log_x {
+        let chart = builder
+            .build_cartesian_2d((x.0..x.1).log_scale(), y.0..y.1)
+            .map_err(err)?;
+        finish_line_plot(chart, spec, y)
+    } else {
+        let chart = builder
+            .build_cartesian_2d(x.0..x.1, y.0..y.1)
+            .map_err(err)?;
+        finish_line_plot(chart, spec, y)
+    }
+}
+
+fn finish_line_plot<'a, DB, X>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+    spec: &PlotSpec,
+    y: (f64, f64),
+) -> anyhow::Result<()>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    chart
+        .configure_mesh()
+        .x_desc(&spec.x_label)
+        .y_desc(&spec.y_label)
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
+        .label_style(font(16))
+        .axis_desc_style(font(19))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .draw()
+        .map_err(err)?;
+
+    let mut legend = false;
+    for s in &spec.series {
+        let c = colour(s.colour);
+        let pts = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(a, b)| a.is_finite() && b.is_finite());
+        let stroke = c.stroke_width(2);
+        let anno = match s.style {
+            LineStyle::Solid => chart
+                .draw_series(LineSeries::new(pts, stroke))
+                .map_err(err)?,
+            LineStyle::Dashed => chart
+                .draw_series(DashedLineSeries::new(pts, 8, 5, stroke))
+                .map_err(err)?,
+            LineStyle::Markers => chart
+                .draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))
+                .map_err(err)?,
+        };
+        if !s.name.is_empty() {
+            legend = true;
+            let anno = anno.label(s.name.clone());
+            let line = c.stroke_width(2);
+            match s.style {
+                LineStyle::Solid => {
+                    anno.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line))
+                }
+                LineStyle::Dashed => anno.legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (8, 0)], line)
+                        + PathElement::new(vec![(13, 0), (20, 0)], line)
+                }),
+                LineStyle::Markers => {
+                    anno.legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()))
+                }
+            };
+        }
+    }
+
+    let marker_colour = RGBColor(120, 120, 120);
+    for m in &spec.markers {
+        if !m.x.is_finite() {
+            continue;
+        }
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(m.x, y.0), (m.x, y.1)],
+                6,
+                4,
+                marker_colour.stroke_width(1),
+            ))
+            .map_err(err)?;
+        // Label just inside the top of the plot, to the right of the line (pixel offset).
+        let label = EmptyElement::at((m.x, y.1))
+            + Text::new(
+                m.label.clone(),
+                (6, 8),
+                font(16).color(&RGBColor(60, 60, 60)),
+            );
+        chart.draw_series(std::iter::once(label)).map_err(err)?;
+    }
+
+    if legend {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .label_font(font(16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+fn draw_heatmap<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    spec: &HeatmapSpec,
+    range: (f64, f64),
+) -> anyhow::Result<()> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    root.fill(&WHITE).map_err(err)?;
+    let (main, bar) = root.split_horizontally(SIZE.0 - 150);
+    let nx = spec.x_edges.len() - 1;
+    let ny = spec.y_labels.len();
+    let x0 = spec.x_edges[0];
+    let x1 = spec.x_edges[nx];
+
+    let mut chart = ChartBuilder::on(&main)
+        .caption(&spec.title, font(26))
+        .margin(20)
+        .x_label_area_size(56)
+        .y_label_area_size(90)
+        .build_cartesian_2d(x0..x1, 0.0..ny as f64)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&spec.x_label)
+        .y_desc(&spec.y_label)
+        .x_label_formatter(&tick_label)
+        .y_labels(0)
+        .label_style(font(15))
+        .axis_desc_style(font(19))
+        .draw()
+        .map_err(err)?;
+    // Row labels at the row centres, drawn by hand: the mesh's tick positions are "nice"
+    // numbers, not row centres. Every k-th row is labelled so that at most 40 labels show.
+    let step = ny.div_ceil(40);
+    let label_style = font(15)
+        .into_text_style(&main)
+        .pos(Pos::new(HPos::Right, VPos::Center));
+    for (iy, label) in spec.y_labels.iter().enumerate().step_by(step) {
+        let (px, py) = chart.backend_coord(&(x0, iy as f64 + 0.5));
+        main.draw(&Text::new(label.clone(), (px - 8, py), label_style.clone()))
+            .map_err(err)?;
+    }
+
+    let missing = RGBColor(225, 225, 225);
+    let cells = (0..ny).flat_map(|iy| (0..nx).map(move |ix| (ix, iy)));
+    chart
+        .draw_series(cells.map(|(ix, iy)| {
+            let v = spec.values[iy][ix];
+            let style = if v.is_finite() {
+                level_colour(v, range).filled()
+            } else {
+                missing.filled()
+            };
+            Rectangle::new(
+                [
+                    (spec.x_edges[ix], iy as f64),
+                    (spec.x_edges[ix + 1], iy as f64 + 1.0),
+                ],
+                style,
+            )
+        }))
+        .map_err(err)?;
+
+    // Colour bar: a column of thin rectangles with its own value axis.
+    let mut bar_chart = ChartBuilder::on(&bar)
+        .margin_top(50)
+        .margin_bottom(76)
+        .margin_right(10)
+        .y_label_area_size(0)
+        .right_y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, range.0..range.1)
+        .map_err(err)?;
+    bar_chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(&spec.value_label)
+        .y_label_formatter(&tick_label)
+        .label_style(font(15))
+        .axis_desc_style(font(17))
+        .draw()
+        .map_err(err)?;
+    let steps = 200;
+    let dv = (range.1 - range.0) / steps as f64;
+    bar_chart
+        .draw_series((0..steps).map(|i| {
+            let v = range.0 + (i as f64 + 0.5) * dv;
+            Rectangle::new(
+                [
+                    (0.0, range.0 + i as f64 * dv),
+                    (1.0, range.0 + (i + 1) as f64 * dv),
+                ],
+                level_colour(v, range).filled(),
+            )
+        }))
+        .map_err(err)?;
+    Ok(())
+}
+
+/// Anchors of matplotlib's viridis colour map at h = 0, 1/8, ..., 1 (perceptually uniform
+/// and readable in grey and by colour-blind readers); plotters' own maps are behind a
+/// feature this workspace does not enable.
+const VIRIDIS: [(u8, u8, u8); 9] = [
+    (68, 1, 84),
+    (72, 40, 120),
+    (62, 73, 137),
+    (49, 104, 142),
+    (38, 130, 142),
+    (31, 158, 137),
+    (53, 183, 121),
+    (110, 206, 88),
+    (253, 231, 37),
+];
+
+/// Viridis colour of `v` within `range`, clamped at the ends, linear between anchors.
+fn level_colour(v: f64, range: (f64, f64)) -> RGBColor {
+    let h = ((v - range.0) / (range.1 - range.0)).clamp(0.0, 1.0);
+    let t = h * (VIRIDIS.len() - 1) as f64;
+    let i = (t.floor() as usize).min(VIRIDIS.len() - 2);
+    let u = t - i as f64;
+    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
+    let mix = |p: u8, q: u8| (p as f64 + u * (q as f64 - p as f64)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!("railrough-plot-{}-{name}", std::process::id()))
+    }
+
+    fn spec() -> PlotSpec {
+        PlotSpec {
+            title: "test".into(),
+            x_label: "f (Hz)".into(),
+            y_label: "level (dB)".into(),
+            log_x: true,
+            series: vec![Series {
+                name: "a".into(),
+                points: (1..100).map(|i| (i as f64, (i as f64).ln())).collect(),
+                style: LineStyle::Solid,
+                colour: 0,
+            }],
+            markers: vec![Marker {
+                x: 10.0,
+                label: "m".into(),
+            }],
+        }
+    }
+
+    #[test]
+    fn writes_svg_and_png_with_text() {
+        let svg = temp("a.svg");
+        line_plot(&svg, &spec()).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains("<svg") && text.contains("f (Hz)"));
+        let png = temp("a.png");
+        line_plot(&png, &spec()).unwrap();
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+        let _ = std::fs::remove_file(svg);
+        let _ = std::fs::remove_file(png);
+    }
+
+    #[test]
+    fn rejects_bad_inputs() {
+        assert!(line_plot(&temp("a.jpg"), &spec()).is_err());
+        let mut s = spec();
+        s.series[0].points = vec![(0.0, 1.0)];
+        assert!(line_plot(&temp("b.svg"), &s).is_err());
+        let h = HeatmapSpec {
+            title: String::new(),
+            x_label: String::new(),
+            y_label: String::new(),
+            value_label: String::new(),
+            x_edges: vec![0.0, 1.0],
+            y_labels: vec!["a".into()],
+            values: vec![vec![1.0, 2.0]],
+            range: None,
+        };
+        assert!(heatmap(&temp("c.svg"), &h).is_err());
+    }
+
+    #[test]
+    fn tick_labels_are_compact() {
+        let cases = [
+            (10.0, "10"),
+            (1000.0, "1000"),
+            (0.1, "0.1"),
+            (62.5, "62.5"),
+            (-3.0, "-3"),
+        ];
+        for (v, want) in cases {
+            assert_eq!(tick_label(&v), want);
+        }
+        assert_eq!(tick_label(&(1.0 / 3.0)), "0.3333");
+    }
+
+    #[test]
+    fn colour_map_ends_and_clamps() {
+        assert_eq!(level_colour(0.0, (0.0, 1.0)), RGBColor(68, 1, 84));
+        assert_eq!(level_colour(1.0, (0.0, 1.0)), RGBColor(253, 231, 37));
+        assert_eq!(
+            level_colour(-5.0, (0.0, 1.0)),
+            level_colour(0.0, (0.0, 1.0))
+        );
+        assert_eq!(level_colour(0.5, (0.0, 1.0)), RGBColor(38, 130, 142));
+    }
+
+    #[test]
+    fn heatmap_writes_png() {
+        let nx = 12;
+        let labels: Vec<String> = ["1", "0.8", "0.63", "0.5"].map(String::from).to_vec();
+        let values = (0..labels.len())
+            .map(|iy| {
+                (0..nx)
+                    .map(|ix| {
+                        if ix == 3 {
+                            f64::NAN
+                        } else {
+                            (ix + 3 * iy) as f64
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let h = HeatmapSpec {
+            title: "map".into(),
+            x_label: "position (m)".into(),
+            y_label: "wavelength (m)".into(),
+            value_label: "level (dB re 1 um)".into(),
+            x_edges: (0..=nx).map(|i| 10.0 * i as f64).collect(),
+            y_labels: labels,
+            values,
+            range: None,
+        };
+        let png = temp("map.png");
+        heatmap(&png, &h).unwrap();
+        assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+        let _ = std::fs::remove_file(png);
+    }
+}
