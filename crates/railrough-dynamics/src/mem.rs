@@ -43,7 +43,7 @@
 //! For a linear system the trapezoidal rule is the bilinear transform, so the steady-state
 //! response at f equals the semi-discrete response at the warped frequency
 //! tan(pi f dt) / (pi dt): with 2 substeps at 25.6 kHz that is +3.2 % at 5 kHz, worth
-//! 0.05 dB on the Table 1 transfer function.
+//! 0.02 dB on the Table 1 transfer function.
 //!
 //! # Reference
 //! Koh, Ong, Chua & Feng, "Moving element method for train-track dynamics", IJNME 56 (2003)
@@ -339,7 +339,7 @@ pub enum Contact {
 /// Mesh, absorber and time-step settings of the simulator.
 ///
 /// The defaults give a 149-node mesh (296 beam DOFs) and reproduce |H| of the paper's Eq. (2)
-/// within 0.1 dB from 20 Hz to 5 kHz at 10-30 m/s on the Table 1 track and on a soft
+/// within 0.03 dB from 20 Hz to 5 kHz at 10-30 m/s on the Table 1 track and on a soft
 /// ballasted track; see `tests/simulator.rs` for the convergence study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {
@@ -360,8 +360,8 @@ pub struct SimSettings {
     pub substeps: usize,
     /// Relative speed change that triggers a refactorisation of the effective matrix. The
     /// speed enters the matrices only through terms of relative size v / v_crit (about 3 %
-    /// at 25 m/s on Table 1), so 1e-3 keeps the stale-matrix error near 1e-5 of the rail
-    /// receptance while refactorising only every 0.02 m/s of speed change.
+    /// at 25 m/s on Table 1), so 1e-3 changes the ABA by less than 1e-6 (rms, relative to
+    /// refactorising every step) while refactorising only every 0.02 m/s of speed change.
     pub speed_tolerance: f64,
 }
 

@@ -133,8 +133,9 @@ fn check_banded_against_dense<T: BandScalar>(random: &mut dyn FnMut() -> T) {
                 "pivots differ for n={n} kl={kl} ku={ku}"
             );
             // Same operations up to rounding order, so the solutions agree to rounding
-            // amplified by the condition number; 1e-9 relative leaves a wide margin over
-            // the 1e-13 typically seen for these orders.
+            // amplified by the condition number: at most 2e-12 relative over these
+            // matrices, so 1e-9 leaves room for an unlucky condition number but not for a
+            // wrong pivot or a misplaced band entry (those give O(1) differences).
             let diff: Vec<T> = x.iter().zip(&xd).map(|(&a, &b)| a - b).collect();
             assert!(
                 max_norm(&diff) <= 1e-9 * max_norm(&xd),
@@ -346,8 +347,9 @@ fn sinusoid_steady_state_matches_transfer_function() {
 
 /// The trapezoidal rule maps the steady state at f onto the semi-discrete system at the
 /// warped frequency tan(pi f dt) / (pi dt). With one substep the warp is large (15 % at
-/// 5 kHz), so matching the warped frequency-domain solution of the same mesh checks the
-/// Newmark stepping and the contact coupling to far below the 0.3 dB criterion.
+/// 5 kHz, 0.1 dB on |H|), so matching the warped frequency-domain solution of the same
+/// mesh checks the Newmark stepping and the contact coupling far below the 0.3 dB
+/// criterion.
 #[test]
 fn newmark_steady_state_is_the_warped_frequency_response() {
     let model = Model::table1();
@@ -368,12 +370,16 @@ fn newmark_steady_state_is_the_warped_frequency_response() {
         let h_warped = (-wa * wa * hw / (hw + hr + 1.0 / model.track.k_h)).norm() * amp;
         let h_exact = model.transfer_function(2.0 * PI * f).norm() * amp;
         let err = db(g / h_warped);
-        // The remaining difference is the start-up transient left in the fit window and
-        // rounding: 0.002 dB is 100 times the largest warp-free mesh error seen here would
-        // not hide a coupling error, since the warp itself is 0.27 dB at 5 kHz.
+        println!(
+            "f={f}: {err:+.6} dB from warped, {:+.4} dB from unwarped",
+            db(g / h_exact)
+        );
+        // Agreement is at 1e-6 dB (transient left in the fit window and rounding), against
+        // a warp effect of 0.1 dB at 5 kHz: 1e-4 dB would catch any inconsistency between
+        // the time stepping, the contact coupling and the assembled matrices.
         assert!(
-            err.abs() < 2e-3,
-            "f={f}: {err:+.5} dB from the warped response (unwarped {:+.4} dB)",
+            err.abs() < 1e-4,
+            "f={f}: {err:+.6} dB from the warped response (unwarped {:+.4} dB)",
             db(g / h_exact)
         );
     }
@@ -398,9 +404,9 @@ fn convergence_in_element_size_domain_length_and_time_step() {
                 max_element_m: base.max_element_m / 2.0,
                 ..base.clone()
             },
-            // The mesh error is below 0.015 dB at these frequencies (frequency-domain
-            // design study); halving the elements may change it by at most that.
-            0.03,
+            // The mesh error against the closed form is below 0.015 dB (frequency-domain
+            // design study); halving the elements changes the response by 0.0002 dB.
+            0.01,
         ),
         (
             "domain doubled",
@@ -409,8 +415,9 @@ fn convergence_in_element_size_domain_length_and_time_step() {
                 absorber_length_m: 2.0 * base.absorber_length_m,
                 ..base.clone()
             },
-            // Absorber reflection is at most 0.015 dB (near 250 Hz, not in this set).
-            0.03,
+            // Absorber reflection is at most 0.015 dB (near 250 Hz); doubling the domain
+            // and the absorber changes these frequencies by 0.0025 dB.
+            0.01,
         ),
         (
             "time step halved",
@@ -419,8 +426,8 @@ fn convergence_in_element_size_domain_length_and_time_step() {
                 ..base.clone()
             },
             // The bilinear warp at 5 kHz drops from 3.2 % to 0.8 %, which moves |H| by
-            // about 0.02 dB there.
-            0.05,
+            // 0.02 dB there (0.1 dB per 15 % of warp, measured with one substep).
+            0.03,
         ),
     ];
     let mut report = String::new();
@@ -540,6 +547,7 @@ fn hertz_contact_with_small_roughness_matches_linear() {
         .collect();
     let rel = rms(&diff) / rms(&lin.accel_mps2);
     // Issue 4's criterion: the same ABA within 1 %.
+    println!("relative rms difference {rel:.3e}");
     assert!(rel < 0.01, "relative rms difference {rel:.3e}");
     assert_eq!(hz.loss_of_contact_samples, 0);
 }
@@ -665,8 +673,9 @@ fn refactorisation_tolerance_does_not_change_the_response() {
         .collect();
     let rel = rms(&diff) / rms(&exact.accel_mps2);
     // The stale speed shifts the speed-dependent terms by at most 0.1 % of themselves, and
-    // they are a few per cent of the rail dynamics: the ABA moves by about 1e-5.
-    assert!(rel < 1e-4, "relative rms change {rel:.2e}");
+    // they are a few per cent of the rail dynamics; the measured change is 8e-7.
+    println!("relative rms change {rel:.3e}");
+    assert!(rel < 1e-5, "relative rms change {rel:.2e}");
 }
 
 // ---------------------------------------------------------------------------------------

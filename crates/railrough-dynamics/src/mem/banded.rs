@@ -257,8 +257,100 @@ impl<T: BandScalar> BandedLu<T> {
     /// # Panics
     /// If `b` does not have length `n`.
     pub fn solve_in_place(&self, b: &mut [T]) {
+        assert_eq!(b.len(), self.a.n, "right-hand side has the wrong length");
+        // The moving-element beam (kl = ku = 3) solves once per time step: a kernel with
+        // the band widths known at compile time unrolls the short inner loops.
+        match (self.a.kl, self.a.ku) {
+            (3, 3) => self.solve_kl3_ku3(b),
+            _ => self.solve_general(b),
+        }
+    }
+
+    /// `solve_in_place` for kl = ku = 3.
+    ///
+    /// Both sweeps are serial chains through b. The rows still being updated are kept in
+    /// named locals (registers) instead of being re-read from b, which avoids the
+    /// store-to-load stalls that dominate the general loop at this band width.
+    fn solve_kl3_ku3(&self, b: &mut [T]) {
+        const KV: usize = 6;
         let n = self.a.n;
-        assert_eq!(b.len(), n, "right-hand side has the wrong length");
+        let ldab = self.a.ldab;
+        let ab = &self.a.ab;
+        if n < 8 {
+            return self.solve_general(b);
+        }
+        // Forward sweep: (w0, w1, w2, w3) = b[j..=j + 3].
+        let (mut w0, mut w1, mut w2, mut w3) = (b[0], b[1], b[2], b[3]);
+        for j in 0..n - 3 {
+            match self.ipiv[j] - j {
+                0 => {}
+                1 => std::mem::swap(&mut w0, &mut w1),
+                2 => std::mem::swap(&mut w0, &mut w2),
+                _ => std::mem::swap(&mut w0, &mut w3),
+            }
+            let c = j * ldab + KV + 1;
+            w1 = w1 - ab[c] * w0;
+            w2 = w2 - ab[c + 1] * w0;
+            w3 = w3 - ab[c + 2] * w0;
+            b[j] = w0;
+            w0 = w1;
+            w1 = w2;
+            w2 = w3;
+            w3 = if j + 4 < n { b[j + 4] } else { T::zero() };
+        }
+        // The last three columns have fewer than three multipliers.
+        b[n - 3] = w0;
+        b[n - 2] = w1;
+        b[n - 1] = w2;
+        for j in n - 3..n - 1 {
+            let l = self.ipiv[j];
+            if l != j {
+                b.swap(l, j);
+            }
+            let bj = b[j];
+            for p in 0..n - 1 - j {
+                b[j + 1 + p] = b[j + 1 + p] - ab[j * ldab + KV + 1 + p] * bj;
+            }
+        }
+        // Backward sweep: x = b[j], (h0..h5) = b[j - 6..j].
+        let mut x = b[n - 1];
+        let (mut h0, mut h1, mut h2, mut h3, mut h4, mut h5) =
+            (b[n - 7], b[n - 6], b[n - 5], b[n - 4], b[n - 3], b[n - 2]);
+        for j in (KV..n).rev() {
+            x = x * self.inv_diag[j];
+            b[j] = x;
+            let c = j * ldab;
+            h0 = h0 - ab[c] * x;
+            h1 = h1 - ab[c + 1] * x;
+            h2 = h2 - ab[c + 2] * x;
+            h3 = h3 - ab[c + 3] * x;
+            h4 = h4 - ab[c + 4] * x;
+            h5 = h5 - ab[c + 5] * x;
+            x = h5;
+            h5 = h4;
+            h4 = h3;
+            h3 = h2;
+            h2 = h1;
+            h1 = h0;
+            h0 = if j > KV { b[j - KV - 1] } else { T::zero() };
+        }
+        b[0] = h1;
+        b[1] = h2;
+        b[2] = h3;
+        b[3] = h4;
+        b[4] = h5;
+        b[5] = x;
+        for j in (0..KV).rev() {
+            let xj = b[j] * self.inv_diag[j];
+            b[j] = xj;
+            for i in 0..j {
+                b[i] = b[i] - ab[j * ldab + KV + i - j] * xj;
+            }
+        }
+    }
+
+    fn solve_general(&self, b: &mut [T]) {
+        let n = self.a.n;
         let kl = self.a.kl;
         let kv = self.a.kl + self.a.ku;
         let ldab = self.a.ldab;
