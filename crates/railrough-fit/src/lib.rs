@@ -52,7 +52,7 @@
 
 pub mod cano;
 pub mod error;
-pub mod identify;
+pub mod identification;
 pub mod peak;
 pub mod problem;
 pub mod sensitivity;
@@ -60,7 +60,7 @@ pub mod spectrum;
 
 pub use cano::{cano_estimate, cano_estimate_with_mass, participating_rail_mass, CanoEstimate};
 pub use error::FitError;
-pub use identify::{
+pub use identification::{
     damping_ratio, identify, FitFlags, FitWindow, Identification, IdentifySettings,
 };
 pub use peak::{acceleration_peak_hz, detect_peak, p2_frequency_hz, PeakDetection};

@@ -49,6 +49,18 @@ impl Default for FitWindow {
 
 /// Settings of [`identify`]. Factors are relative to the model file's foundation values
 /// (stiffness k'_f in N/m^2, damping c'_f in N s/m^2), which are the starting point.
+///
+/// The defaults were chosen on analytic spectra of three tracks with chi-square noise of 60
+/// degrees of freedom (30 averages, 2.5 Hz lines; see the crate's tests):
+/// - window 1/3 to 3 times the detected peak (1.6 octaves each side): stiffness scatter 2.0 %
+///   and damping scatter 6.7 % for Table 1 (against 2.2 % and 12 % for 0.5 to 2 times), and
+///   9 % against 24 % in stiffness for a heavily damped soft track. Wider windows (4 or 5
+///   times) scatter less but reach the anti-resonance; with a 20 % wrong wheel mass they
+///   then pull the fitted P2 to 60.2 Hz instead of 62.2 Hz (true 61.85 Hz), undoing the
+///   compensation the fit should provide.
+/// - roughness order 1: exact for a power-law roughness such as the ISO 3095 limit near P2;
+///   order 2 also absorbs curvature but doubles the stiffness scatter on the soft track
+///   (18 % against 9 %) and the damping scatter on Table 1 (12 % against 6.7 %).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct IdentifySettings {
