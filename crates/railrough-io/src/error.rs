@@ -31,6 +31,26 @@ impl fmt::Display for Origin {
     }
 }
 
+/// A number for a message: 6 significant digits, so that derived values (intervals,
+/// tolerances) do not show rounding noise. Values read from a file are shown in full instead.
+pub(crate) fn short(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let magnitude = x.abs().log10().floor();
+    if (-4.0..15.0).contains(&magnitude) {
+        let decimals = (5.0 - magnitude).max(0.0) as usize;
+        let s = format!("{x:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{x:.5e}")
+    }
+}
+
 /// Formats a TOML table name for messages; the empty name is the top level of the file.
 fn table_name(table: &str) -> String {
     if table.is_empty() {
@@ -209,7 +229,7 @@ pub enum IoError {
 
     /// A sample interval that is neither the recording's interval (within the tolerance) nor
     /// a gap.
-    #[error("{origin}line {line}: sample interval {interval_s} s differs from the recording's interval {expected_s} s by more than {tolerance_s} s and is too short to be a dropout (gaps are intervals above {gap_threshold_s} s); the sample rate must be uniform")]
+    #[error("{origin}line {line}: sample interval {} s differs from the recording's interval {} s by more than {} s and is too short to be a dropout (gaps are intervals above {} s); the sample rate must be uniform", short(*.interval_s), short(*.expected_s), short(*.tolerance_s), short(*.gap_threshold_s))]
     NonUniformSampleRate {
         origin: Origin,
         line: u64,
@@ -237,7 +257,7 @@ pub enum IoError {
     },
 
     /// The vehicle never reaches the stop-speed threshold anywhere in the recording.
-    #[error("{origin}the train never moves: it travels {travel_m} m in {duration_s} s and its speed never reaches {stop_speed_mps} m/s")]
+    #[error("{origin}the train never moves: it travels {} m in {} s and its speed never reaches {stop_speed_mps} m/s", short(*.travel_m), short(*.duration_s))]
     NeverMoves {
         origin: Origin,
         travel_m: f64,

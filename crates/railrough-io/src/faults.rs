@@ -9,7 +9,7 @@ use std::collections::VecDeque;
 
 use serde::Serialize;
 
-use crate::error::IoError;
+use crate::error::{short, IoError};
 use crate::recording::Recording;
 
 /// What is wrong with a run of samples.
@@ -25,8 +25,11 @@ pub enum FaultKind {
     /// Acceleration stuck at one value for at least [`FaultOptions::clip_min_run`] samples
     /// (saturation, or a sensor that stopped updating).
     Clipped,
-    /// Speed below [`FaultOptions::stop_speed_mps`], averaged over
-    /// [`FaultOptions::stop_window_s`]: a stop or near-stop.
+    /// Speed below [`FaultOptions::stop_speed_mps`], averaged over the trailing
+    /// [`FaultOptions::stop_window_s`]: a stop or near-stop. The run starts a window before
+    /// the mean first falls below the threshold (the mean lags a sudden stop by up to a
+    /// window) and ends where the mean is back above it (which lags the restart), so it
+    /// covers the whole stop.
     Stopped,
     /// Position below the largest position reached before (the vehicle reversed, or the
     /// position signal jumped back): the track under these samples was already covered.
@@ -227,11 +230,8 @@ impl FaultScanner {
     /// [`FaultScanner::take_faults`] or waiting there); samples from here on may still
     /// turn out to belong to a fault that is not over yet.
     pub fn settled_end(&self) -> usize {
-        let mut end = self.index;
-        if self.index == 1 {
-            // The first sample's speed is decided by the second.
-            end = 0;
-        }
+        // A stop that opens at the next sample starts a window before it.
+        let mut end = self.index.saturating_sub(self.window);
         for start in [
             self.nonfinite.as_ref().map(|r| r.start),
             self.clip.as_ref().map(|r| r.start),
@@ -273,7 +273,8 @@ impl FaultScanner {
                 start_m: prev_x.min(x),
                 end_m: prev_x.max(x),
                 detail: format!(
-                    "time gap of {interval} s (about {missing} missing samples) from t = {} s to {t} s",
+                    "time gap of {} s (about {missing} missing samples) from t = {} s to {t} s",
+                    short(interval),
                     self.prev_t
                 ),
             });
@@ -339,17 +340,19 @@ impl FaultScanner {
             let speed = (x - x0) / (t - t0);
             // NaN compares as stopped: a speed that cannot be computed is no evidence of
             // motion.
-            let stopped = !(speed >= self.opts.stop_speed_mps);
+            let stopped = speed.is_nan() || speed < self.opts.stop_speed_mps;
             if stopped {
                 self.stop_min_speed = self.stop_min_speed.min(speed);
                 match &mut self.stop {
                     Some(run) => run.last_m = x,
                     None => {
-                        // The first sample has no speed of its own and takes the second's.
-                        let (start, start_m) = if i == 1 { (0, x0) } else { (i, x) };
+                        // The trailing mean falls below the threshold up to a window after
+                        // the vehicle does (a window after a sudden stop), so the run
+                        // starts at the window's first sample, which is also the first
+                        // sample of the recording when the recording starts standing.
                         self.stop = Some(Run {
-                            start,
-                            start_m,
+                            start: i - (self.history.len()),
+                            start_m: x0,
                             last_m: x,
                         });
                     }
@@ -441,9 +444,10 @@ fn reverse_fault(run: ReverseRun, end: usize, max_m: f64) -> Fault {
         start_m: run.min_m,
         end_m: max_m,
         detail: format!(
-            "position goes back {} m, from {max_m} m to {} m, over {} sample(s)",
-            max_m - run.min_m,
-            run.min_m,
+            "position goes back {} m, from {} m to {} m, over {} sample(s)",
+            short(max_m - run.min_m),
+            short(max_m),
+            short(run.min_m),
             end - run.start
         ),
     }
@@ -457,8 +461,9 @@ fn stop_fault(run: Run, end: usize, min_speed: f64, stop_speed: f64) -> Fault {
         start_m: run.start_m.min(run.last_m),
         end_m: run.start_m.max(run.last_m),
         detail: format!(
-            "speed below {stop_speed} m/s for {} sample(s) (lowest {min_speed} m/s)",
-            end - run.start
+            "speed below {stop_speed} m/s for {} sample(s) (lowest {} m/s)",
+            end - run.start,
+            short(min_speed)
         ),
     }
 }

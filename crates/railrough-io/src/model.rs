@@ -51,11 +51,13 @@ pub fn read_model(path: &Path) -> Result<Model, IoError> {
 /// Parses and validates model-file text.
 ///
 /// Only the `[vehicle]` and `[track]` tables and their keys (see [`VEHICLE_KEYS`],
-/// [`TRACK_KEYS`]) are allowed. Integers are accepted where numbers are expected. Masses,
-/// stiffnesses and the wheel diameter must be > 0 and finite; suspension damping must be
-/// >= 0 and finite (an undamped primary suspension is physical); foundation damping must be
-/// > 0 and finite, because with none the rail receptance of the Euler-Winkler beam is
-/// infinite at the cut-on frequency sqrt(k_f / m_r).
+/// [`TRACK_KEYS`]) are allowed. Integers are accepted where numbers are expected.
+///
+/// Ranges: masses, stiffnesses and the wheel diameter must be positive and finite;
+/// suspension damping must be zero or positive and finite (an undamped primary suspension
+/// is physical); foundation damping must be positive and finite, because with none the rail
+/// receptance of the Euler-Winkler beam is infinite at the cut-on frequency
+/// sqrt(k_f / m_r).
 pub fn parse_model(text: &str) -> Result<Model, IoError> {
     let table = parse_toml_table(text)?;
     parse_model_from_table(&table, &[])

@@ -575,8 +575,7 @@ impl<R: Read> RecordingReader<R> {
                 return Err(non_finite(origin, line, columns::TIME, t));
             }
             if let Some(prev_t) = self.raw_prev {
-                // `!(t > prev)` also catches what the finite check above let through.
-                if !(t > prev_t) {
+                if t <= prev_t {
                     return Err(IoError::TimeNotIncreasing {
                         origin: origin.clone(),
                         line,

@@ -158,7 +158,7 @@ fn read_profile<R: Read>(reader: R, origin: Origin) -> Result<(Vec<f64>, Vec<f64
             return Err(non_finite(&origin, line, ROUGHNESS, r));
         }
         if let Some(&prev) = xs.last() {
-            if !(x > prev) {
+            if x <= prev {
                 return Err(IoError::PositionNotIncreasing {
                     origin,
                     line,
