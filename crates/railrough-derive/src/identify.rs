@@ -1,0 +1,138 @@
+//! Track identification along a recording: per section, the Welch ABA spectrum of
+//! distance-aligned segments (default 30 x 8 m) is fitted by the model's |H| around P2
+//! (paper Section 4; the fit itself is `railrough_fit::identify`).
+
+use crate::error::DeriveError;
+use crate::plan::{plan_sections, DeriveSettings, SectionSpan, SkippedSection};
+use crate::section::{relative_bad, BadRange, Conversion, Deriver, ExcludedSegment, Samples};
+use railrough_dynamics::Model;
+use railrough_fit::{identify, AbaSpectrum, Identification, IdentifySettings};
+use serde::Serialize;
+
+/// The identification of one section.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IdentifiedSection {
+    pub index: usize,
+    pub start_m: f64,
+    pub end_m: f64,
+    /// Mean speed, m/s.
+    pub speed_mps: f64,
+    pub segments_used: usize,
+    pub segments_excluded: Vec<ExcludedSegment>,
+    /// The fit: foundation_stiffness (N/m^2), foundation_damping (N s/m^2), their standard
+    /// errors, the window, the residual, the flags and the Cano et al. baseline.
+    #[serde(flatten)]
+    pub fit: Identification,
+    /// The averaged ABA spectrum that was fitted (not written to JSON; used for plots).
+    #[serde(skip)]
+    pub aba: AbaSpectrum,
+}
+
+/// Identifies one section.
+pub fn identify_section(
+    deriver: &mut Deriver,
+    span: &SectionSpan,
+    data: &Samples<'_>,
+    bad: &[BadRange],
+    model: &Model,
+    settings: &DeriveSettings,
+    fit: &IdentifySettings,
+) -> Result<IdentifiedSection, SkippedSection> {
+    let skip = |reason: String| SkippedSection {
+        start_m: span.start_m,
+        end_m: span.end_m,
+        length_m: span.end_m - span.start_m,
+        reason,
+    };
+    let avg = deriver
+        .average(
+            span,
+            data,
+            bad,
+            Conversion::AccelerationPerFrequency,
+            settings,
+        )
+        .map_err(skip)?;
+    // Line 0 (DC, removed with the mean) carries no information and a zero would break the
+    // log fit.
+    let freq_hz: Vec<f64> = (1..avg.psd.len()).map(|j| j as f64 * avg.dk_cpm).collect();
+    let aba = AbaSpectrum {
+        freq_hz,
+        psd: avg.psd[1..].to_vec(),
+        speed_mps: avg.speed_mps,
+        n_averages: avg.segments_used,
+    };
+    let result = identify(model, &aba, fit).map_err(|e| skip(format!("fit not possible: {e}")))?;
+    Ok(IdentifiedSection {
+        index: span.index,
+        start_m: span.start_m,
+        end_m: span.end_m,
+        speed_mps: avg.speed_mps,
+        segments_used: avg.segments_used,
+        segments_excluded: avg.excluded,
+        fit: result,
+        aba,
+    })
+}
+
+/// All identified sections of a recording.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Identified {
+    pub settings: DeriveSettings,
+    pub sections: Vec<IdentifiedSection>,
+    pub skipped: Vec<SkippedSection>,
+}
+
+/// Identifies the track of consecutive sections of a recording, in parallel.
+pub fn identify_recording(
+    samples: &Samples<'_>,
+    bad: &[BadRange],
+    model: &Model,
+    settings: &DeriveSettings,
+    fit: &IdentifySettings,
+    start_m: Option<f64>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Identified, DeriveError> {
+    use rayon::prelude::*;
+    samples.check()?;
+    let plan = plan_sections(
+        samples.position_m[0],
+        samples.covered_end_m(),
+        start_m,
+        settings,
+    )?;
+    let total = plan.sections.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let outcomes: Vec<Result<IdentifiedSection, SkippedSection>> = plan
+        .sections
+        .par_iter()
+        .map_init(Deriver::new, |d, span| {
+            let (offset, data) = samples.between(span.start_m, span.end_m);
+            let local_bad = relative_bad(bad, offset, data.position_m.len());
+            let out = identify_section(d, span, &data, &local_bad, model, settings, fit);
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n, total);
+            out
+        })
+        .collect();
+    let mut sections = Vec::new();
+    let mut skipped = Vec::new();
+    for o in outcomes {
+        match o {
+            Ok(s) => sections.push(s),
+            Err(s) => skipped.push(s),
+        }
+    }
+    skipped.extend(plan.remainder);
+    if sections.is_empty() {
+        let reasons: Vec<String> = skipped.iter().map(|s| s.reason.clone()).collect();
+        return Err(DeriveError::NoUsableSection {
+            reason: reasons.join("; "),
+        });
+    }
+    Ok(Identified {
+        settings: *settings,
+        sections,
+        skipped,
+    })
+}

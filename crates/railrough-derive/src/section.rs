@@ -1,0 +1,685 @@
+//! Per-section derivation: distance-aligned segments, Eq. (1) per periodogram, averaging,
+//! one-third-octave bands and the ISO 3095 limit.
+
+use crate::error::DeriveError;
+use crate::plan::{plan_sections, DeriveSettings, SectionSpan, SkippedSection};
+use railrough_dynamics::Model;
+use railrough_signal::{distance_segments, Detrend, Periodogram, Segment};
+use railrough_spectra::{band_levels, iso3095_2013_limit, resolved_bands, Band, BandSpectrum};
+use serde::Serialize;
+use std::collections::HashMap;
+use std::ops::Range;
+
+/// A recording, or a slice of one: uniformly sampled in time, with the position of every
+/// sample.
+#[derive(Debug, Clone, Copy)]
+pub struct Samples<'a> {
+    /// Sample times, s, strictly increasing.
+    pub time_s: &'a [f64],
+    /// Vertical axle-box acceleration, m/s^2 (either sign).
+    pub accel_mps2: &'a [f64],
+    /// Distance travelled, m, non-decreasing.
+    pub position_m: &'a [f64],
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+}
+
+impl<'a> Samples<'a> {
+    /// Checks that the arrays agree in length and the rate is usable.
+    pub fn check(&self) -> Result<(), DeriveError> {
+        let n = self.time_s.len();
+        if self.accel_mps2.len() != n || self.position_m.len() != n {
+            return Err(DeriveError::LengthMismatch {
+                what: format!(
+                    "{} times, {} accelerations, {} positions",
+                    n,
+                    self.accel_mps2.len(),
+                    self.position_m.len()
+                ),
+            });
+        }
+        if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
+            return Err(DeriveError::InvalidSetting {
+                name: "sample_rate_hz",
+                value: self.sample_rate_hz,
+                allowed: "must be finite and > 0",
+            });
+        }
+        Ok(())
+    }
+
+    /// The samples whose positions lie in [start_m, end_m), widened by one sample on each
+    /// side (so that rounding of accumulated positions cannot drop a boundary sample; the
+    /// segmentation decides membership), and the index of the first one.
+    pub fn between(&self, start_m: f64, end_m: f64) -> (usize, Samples<'a>) {
+        let n = self.position_m.len();
+        let a = self
+            .position_m
+            .partition_point(|&x| x < start_m)
+            .saturating_sub(1);
+        let b = (self.position_m.partition_point(|&x| x < end_m) + 1).min(n);
+        (a, self.slice(a..b))
+    }
+
+    /// A sub-range of the samples.
+    pub fn slice(&self, r: Range<usize>) -> Samples<'a> {
+        Samples {
+            time_s: &self.time_s[r.clone()],
+            accel_mps2: &self.accel_mps2[r.clone()],
+            position_m: &self.position_m[r],
+            sample_rate_hz: self.sample_rate_hz,
+        }
+    }
+
+    /// The same samples with another acceleration signal (a separated component).
+    pub fn with_accel<'b>(&self, accel_mps2: &'b [f64]) -> Samples<'b>
+    where
+        'a: 'b,
+    {
+        Samples {
+            accel_mps2,
+            ..*self
+        }
+    }
+
+    /// End of the covered track: the last position plus one sample interval of travel.
+    pub fn covered_end_m(&self) -> f64 {
+        let n = self.position_m.len();
+        match n {
+            0 => f64::NAN,
+            1 => self.position_m[0],
+            _ => self.position_m[n - 1] + (self.position_m[n - 1] - self.position_m[n - 2]),
+        }
+    }
+}
+
+/// A run of samples that must not be used, with the reason (a dropout, NaNs, clipping, a
+/// stop). Indices refer to the [`Samples`] the range is given with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BadRange {
+    pub range: Range<usize>,
+    pub reason: String,
+}
+
+/// Foundation parameters identified for a stretch of track (from `railrough identify`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct TrackParams {
+    /// Start of the stretch, m.
+    pub start_m: f64,
+    /// End of the stretch, m.
+    pub end_m: f64,
+    /// Foundation stiffness per length k'_f, N/m^2.
+    pub foundation_stiffness: f64,
+    /// Foundation damping per length c'_f, N s/m^2.
+    pub foundation_damping: f64,
+}
+
+/// Where each section's track parameters come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrackSource {
+    /// The same model everywhere.
+    Fixed(Model),
+    /// A base model whose foundation is replaced per section by the identified stretch that
+    /// overlaps the section most (or, if none overlaps, the nearest one).
+    Identified {
+        base: Model,
+        stretches: Vec<TrackParams>,
+    },
+}
+
+impl TrackSource {
+    /// The model for a section and a description of where its foundation came from.
+    pub fn model_for(&self, start_m: f64, end_m: f64) -> (Model, String) {
+        match self {
+            TrackSource::Fixed(m) => (*m, "model file".to_string()),
+            TrackSource::Identified { base, stretches } => {
+                let overlap = |p: &TrackParams| p.end_m.min(end_m) - p.start_m.max(start_m);
+                let mid = 0.5 * (start_m + end_m);
+                let dist = |p: &TrackParams| (0.5 * (p.start_m + p.end_m) - mid).abs();
+                let best = stretches.iter().max_by(|a, b| {
+                    overlap(a)
+                        .partial_cmp(&overlap(b))
+                        .unwrap_or(std::cmp::Ordering::Equal)
+                        .then(dist(b).total_cmp(&dist(a)))
+                });
+                match best {
+                    Some(p) => {
+                        let how = if overlap(p) > 0.0 {
+                            "identified"
+                        } else {
+                            "identified (nearest stretch)"
+                        };
+                        (
+                            base.with_foundation(p.foundation_stiffness, p.foundation_damping),
+                            format!("{how} {:.1}-{:.1} m", p.start_m, p.end_m),
+                        )
+                    }
+                    None => (*base, "model file".to_string()),
+                }
+            }
+        }
+    }
+}
+
+/// A segment left out of a section's average.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExcludedSegment {
+    /// Segment number within the section.
+    pub index: usize,
+    pub start_m: f64,
+    pub end_m: f64,
+    pub reason: String,
+}
+
+/// One one-third-octave band of a derived spectrum.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BandLevel {
+    /// Nominal centre wavelength, m.
+    pub wavelength_m: f64,
+    /// Roughness level, dB re 1 um.
+    pub level_db: f64,
+    /// ISO 3095:2013 limit, dB re 1 um, where the standard defines one (0.4 m to 3.15 mm).
+    pub limit_db: Option<f64>,
+    /// Level minus limit, dB (positive: the band exceeds the limit).
+    pub exceedance_db: Option<f64>,
+}
+
+/// Narrowband one-sided PSD on the wavenumber grid j * dk, j = 1..
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Narrowband {
+    /// Grid spacing, cycles/m (1 / segment length).
+    pub dk_cpm: f64,
+    /// Wavelength of each line, m (1 / (j dk)).
+    pub wavelength_m: Vec<f64>,
+    /// Density, m^2 per (cycle/m) for roughness, (m/s^2)^2 per (cycle/m) for acceleration.
+    pub psd: Vec<f64>,
+}
+
+/// The derived roughness spectrum of one section.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SectionResult {
+    pub index: usize,
+    pub start_m: f64,
+    pub end_m: f64,
+    /// Mean speed over the section (length / duration of the used segments), m/s.
+    pub speed_mps: f64,
+    /// Lowest segment-mean speed, m/s.
+    pub speed_min_mps: f64,
+    /// Highest segment-mean speed, m/s.
+    pub speed_max_mps: f64,
+    pub segments_used: usize,
+    pub segments_excluded: Vec<ExcludedSegment>,
+    /// Track (in metres of segment length, overlaps counted once) left out.
+    pub excluded_length_m: f64,
+    /// Foundation stiffness used in H, N/m^2.
+    pub foundation_stiffness: f64,
+    /// Foundation damping used in H, N s/m^2.
+    pub foundation_damping: f64,
+    /// Where the foundation values came from.
+    pub track_source: String,
+    pub bands: Vec<BandLevel>,
+    pub narrowband: Narrowband,
+}
+
+impl SectionResult {
+    /// Band levels as a [`BandSpectrum`].
+    pub fn band_spectrum(&self) -> BandSpectrum {
+        let bands: Vec<Band> = self
+            .bands
+            .iter()
+            .filter_map(|b| Band::from_nominal_wavelength(b.wavelength_m))
+            .collect();
+        BandSpectrum {
+            bands,
+            levels_db: self.bands.iter().map(|b| b.level_db).collect(),
+        }
+    }
+}
+
+/// The outcome for one section.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SectionOutcome {
+    Derived(Box<SectionResult>),
+    Skipped(SkippedSection),
+}
+
+/// Segments below this mean speed are treated as standing, m/s.
+pub const MIN_SEGMENT_SPEED_MPS: f64 = 0.5;
+
+/// Fewest samples a segment may have.
+const MIN_SEGMENT_SAMPLES: usize = 16;
+
+/// What a segment periodogram is turned into before averaging.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Conversion<'m> {
+    /// Roughness by Eq. (1): S_delta(k) = v S_a(f) / |H(2 pi f)|^2, on a wavenumber grid.
+    Roughness(&'m Model),
+    /// The acceleration PSD itself, per cycle/m: S_a(k) = v S_a(f), on a wavenumber grid.
+    /// Used for the wheel/rail components' ABA and diagnostics.
+    AccelerationPerWavenumber,
+    /// The acceleration PSD per Hz, (m/s^2)^2/Hz, on a frequency grid of spacing
+    /// v_mean / L (track identification: P2 is a fixed frequency, not a wavenumber).
+    AccelerationPerFrequency,
+}
+
+/// Reusable state: the FFT plans and per-length caches of 1/|H|^2.
+#[derive(Default)]
+pub struct Deriver {
+    periodogram: Periodogram,
+    seg_psd: Vec<f64>,
+    inv_h2: HashMap<usize, Vec<f64>>,
+}
+
+/// Averaged narrowband spectrum of a section before band integration.
+#[derive(Debug, Clone)]
+pub struct SectionAverage {
+    /// Density on j * dk for j = 0..psd.len().
+    pub psd: Vec<f64>,
+    /// Grid spacing: cycles/m, or Hz for [`Conversion::AccelerationPerFrequency`].
+    pub dk_cpm: f64,
+    pub speed_mps: f64,
+    pub speed_min_mps: f64,
+    pub speed_max_mps: f64,
+    pub segments_used: usize,
+    pub excluded: Vec<ExcludedSegment>,
+    pub excluded_length_m: f64,
+}
+
+impl Deriver {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Averages the converted periodograms of a section's distance-aligned segments.
+    ///
+    /// `data` must hold the samples of the section (more is fine); `bad` lists unusable
+    /// sample runs with indices relative to `data`. Returns `Err(reason)` when the section
+    /// cannot be processed.
+    pub fn average(
+        &mut self,
+        span: &SectionSpan,
+        data: &Samples<'_>,
+        bad: &[BadRange],
+        conversion: Conversion<'_>,
+        settings: &DeriveSettings,
+    ) -> Result<SectionAverage, String> {
+        let fs = data.sample_rate_hz;
+        let segs: Vec<Segment> = distance_segments(
+            data.position_m,
+            span.start_m,
+            settings.segment_length_m,
+            settings.segments,
+            settings.overlap,
+        )
+        .map_err(|e| format!("cannot cut segments: {e}"))?;
+
+        let mut excluded = Vec::new();
+        let mut usable: Vec<(usize, &Segment, f64)> = Vec::new();
+        for (i, seg) in segs.iter().enumerate() {
+            let r = seg.range.clone();
+            let exclude = |reason: String| ExcludedSegment {
+                index: i,
+                start_m: seg.start_m,
+                end_m: seg.end_m,
+                reason,
+            };
+            if let Some(b) = bad
+                .iter()
+                .find(|b| b.range.start < r.end && r.start < b.range.end)
+            {
+                excluded.push(exclude(b.reason.clone()));
+                continue;
+            }
+            if r.len() < MIN_SEGMENT_SAMPLES {
+                excluded.push(exclude(format!(
+                    "only {} samples (at least {MIN_SEGMENT_SAMPLES} needed)",
+                    r.len()
+                )));
+                continue;
+            }
+            let x = &data.position_m[r.clone()];
+            let t = &data.time_s[r.clone()];
+            let v = (x[x.len() - 1] - x[0]) / (t[t.len() - 1] - t[0]);
+            if !(v.is_finite() && v >= MIN_SEGMENT_SPEED_MPS) {
+                excluded.push(exclude(format!(
+                    "vehicle standing or too slow (mean speed {v:.3} m/s < {MIN_SEGMENT_SPEED_MPS} m/s)"
+                )));
+                continue;
+            }
+            if let Some(j) = data.accel_mps2[r.clone()]
+                .iter()
+                .position(|a| !a.is_finite())
+            {
+                excluded.push(exclude(format!(
+                    "non-finite acceleration at sample {}",
+                    r.start + j
+                )));
+                continue;
+            }
+            usable.push((i, seg, v));
+        }
+        let needed = (settings.min_segment_fraction * settings.segments as f64).ceil() as usize;
+        if usable.len() < needed.max(1) {
+            let mut reasons: Vec<&str> = excluded.iter().map(|e| e.reason.as_str()).collect();
+            reasons.dedup();
+            return Err(format!(
+                "only {} of {} segments usable (at least {} needed): {}",
+                usable.len(),
+                settings.segments,
+                needed.max(1),
+                reasons.join("; ")
+            ));
+        }
+
+        let v_max = usable.iter().map(|u| u.2).fold(0.0, f64::max);
+        let v_min = usable.iter().map(|u| u.2).fold(f64::INFINITY, f64::min);
+        let time_used: f64 = usable.iter().map(|u| u.1.range.len() as f64 / fs).sum();
+        let used_len = usable.len() as f64 * settings.segment_length_m;
+        let v_mean = used_len / time_used;
+        let (dk, n_grid) = match conversion {
+            Conversion::AccelerationPerFrequency => {
+                // Frequency grid with the line spacing of a segment at the mean speed.
+                let df = v_mean / settings.segment_length_m;
+                (df, (0.5 * fs / df).floor() as usize + 1)
+            }
+            _ => {
+                // The common wavenumber grid stops at the lowest per-segment Nyquist
+                // wavenumber, fs / (2 v_max).
+                let dk = 1.0 / settings.segment_length_m;
+                (dk, (fs / (2.0 * v_max) / dk).floor() as usize + 1)
+            }
+        };
+        let mut acc = vec![0.0; n_grid];
+        let detrend = if settings.remove_mean {
+            Detrend::Constant
+        } else {
+            Detrend::None
+        };
+        for &(_, seg, v) in &usable {
+            let x = &data.accel_mps2[seg.range.clone()];
+            let n = x.len();
+            self.periodogram
+                .psd_into(x, fs, detrend, &mut self.seg_psd)
+                .map_err(|e| format!("periodogram failed: {e}"))?;
+            let df = fs / n as f64;
+            // Density per Hz -> per cycle/m: S(k) = v S(f), since f = v k.
+            match conversion {
+                Conversion::Roughness(model) => {
+                    let inv = self.inv_h2.entry(n).or_insert_with(|| {
+                        (0..=n / 2)
+                            .map(|k| {
+                                if k == 0 {
+                                    0.0
+                                } else {
+                                    let w = 2.0 * std::f64::consts::PI * k as f64 * df;
+                                    1.0 / model.transfer_function(w).norm_sqr()
+                                }
+                            })
+                            .collect()
+                    });
+                    for (s, g) in self.seg_psd.iter_mut().zip(inv.iter()) {
+                        *s *= v * g;
+                    }
+                }
+                Conversion::AccelerationPerWavenumber => {
+                    for s in self.seg_psd.iter_mut() {
+                        *s *= v;
+                    }
+                }
+                Conversion::AccelerationPerFrequency => {}
+            }
+            let src_spacing = match conversion {
+                Conversion::AccelerationPerFrequency => df,
+                _ => df / v,
+            };
+            accumulate_interpolated(&self.seg_psd, src_spacing, &mut acc, dk);
+        }
+        let m = usable.len() as f64;
+        for a in acc.iter_mut() {
+            *a /= m;
+        }
+        let excluded_length_m = excluded_length(&segs, &excluded);
+        Ok(SectionAverage {
+            psd: acc,
+            dk_cpm: dk,
+            speed_mps: v_mean,
+            speed_min_mps: v_min,
+            speed_max_mps: v_max,
+            segments_used: usable.len(),
+            excluded,
+            excluded_length_m,
+        })
+    }
+
+    /// Derives one section's roughness spectrum (paper Section 2.1).
+    pub fn derive_section(
+        &mut self,
+        span: &SectionSpan,
+        data: &Samples<'_>,
+        bad: &[BadRange],
+        model: &Model,
+        track_source: String,
+        settings: &DeriveSettings,
+    ) -> SectionOutcome {
+        self.inv_h2.clear();
+        match self.average(span, data, bad, Conversion::Roughness(model), settings) {
+            Ok(avg) => SectionOutcome::Derived(Box::new(section_result(
+                span,
+                avg,
+                model,
+                track_source,
+                data.sample_rate_hz,
+                settings,
+            ))),
+            Err(reason) => SectionOutcome::Skipped(SkippedSection {
+                start_m: span.start_m,
+                end_m: span.end_m,
+                length_m: span.end_m - span.start_m,
+                reason,
+            }),
+        }
+    }
+}
+
+/// Track length covered by the excluded segments, counting overlaps once.
+fn excluded_length(segs: &[Segment], excluded: &[ExcludedSegment]) -> f64 {
+    let mut spans: Vec<(f64, f64)> = excluded
+        .iter()
+        .map(|e| (segs[e.index].start_m, segs[e.index].end_m))
+        .collect();
+    spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut total = 0.0;
+    let mut cur: Option<(f64, f64)> = None;
+    for (a, b) in spans {
+        cur = match cur {
+            Some((s, e)) if a <= e => Some((s, e.max(b))),
+            Some((s, e)) => {
+                total += e - s;
+                Some((a, b))
+            }
+            None => Some((a, b)),
+        };
+    }
+    if let Some((s, e)) = cur {
+        total += e - s;
+    }
+    total
+}
+
+/// Adds `src` (bins at k * src_dk) to `dst` (bins at j * dst_dk) by linear interpolation in
+/// wavenumber. Where the grids coincide (constant speed, whole samples per segment) this is
+/// an exact copy.
+fn accumulate_interpolated(src: &[f64], src_dk: f64, dst: &mut [f64], dst_dk: f64) {
+    let last = src.len() - 1;
+    for (j, d) in dst.iter_mut().enumerate() {
+        let pos = j as f64 * dst_dk / src_dk;
+        let k = pos.floor() as usize;
+        let frac = pos - k as f64;
+        if k >= last {
+            // At most a rounding step beyond the last source bin (the grid stops at the
+            // lowest Nyquist wavenumber).
+            *d += src[last];
+        } else if frac < 1e-9 {
+            *d += src[k];
+        } else {
+            *d += src[k] * (1.0 - frac) + src[k + 1] * frac;
+        }
+    }
+}
+
+/// The bands a section reports: from the band centred at a quarter of the segment length
+/// down to the shortest whose short-wavelength edge spans `samples_per_wavelength` samples at
+/// the mean speed, and only bands that lie inside the averaged grid.
+pub fn section_bands(
+    avg_len: usize,
+    dk: f64,
+    speed_mps: f64,
+    fs: f64,
+    settings: &DeriveSettings,
+) -> Vec<Band> {
+    let k_top = (avg_len as f64 - 0.5) * dk;
+    resolved_bands(
+        settings.segment_length_m,
+        settings.samples_per_wavelength * speed_mps / fs,
+    )
+    .into_iter()
+    .filter(|b| b.upper_wavenumber() <= k_top)
+    .collect()
+}
+
+/// Band levels with the ISO 3095:2013 limit and the exceedance.
+pub fn band_levels_with_limit(psd: &[f64], dk: f64, bands: &[Band]) -> Vec<BandLevel> {
+    let limit = iso3095_2013_limit();
+    // section_bands keeps only bands inside the grid, so this cannot fail there; a band
+    // outside reads as -inf rather than a silently low level.
+    let levels =
+        band_levels(psd, dk, bands).unwrap_or_else(|_| vec![f64::NEG_INFINITY; bands.len()]);
+    bands
+        .iter()
+        .zip(levels)
+        .map(|(b, l)| {
+            let lim = limit.level_at(*b);
+            BandLevel {
+                wavelength_m: b.nominal_wavelength_m(),
+                level_db: l,
+                limit_db: lim,
+                exceedance_db: lim.map(|x| l - x),
+            }
+        })
+        .collect()
+}
+
+fn narrowband(psd: &[f64], dk: f64) -> Narrowband {
+    Narrowband {
+        dk_cpm: dk,
+        wavelength_m: (1..psd.len()).map(|j| 1.0 / (j as f64 * dk)).collect(),
+        psd: psd[1..].to_vec(),
+    }
+}
+
+fn section_result(
+    span: &SectionSpan,
+    avg: SectionAverage,
+    model: &Model,
+    track_source: String,
+    fs: f64,
+    settings: &DeriveSettings,
+) -> SectionResult {
+    let bands = section_bands(avg.psd.len(), avg.dk_cpm, avg.speed_mps, fs, settings);
+    SectionResult {
+        index: span.index,
+        start_m: span.start_m,
+        end_m: span.end_m,
+        speed_mps: avg.speed_mps,
+        speed_min_mps: avg.speed_min_mps,
+        speed_max_mps: avg.speed_max_mps,
+        segments_used: avg.segments_used,
+        segments_excluded: avg.excluded,
+        excluded_length_m: avg.excluded_length_m,
+        foundation_stiffness: model.track.k_f,
+        foundation_damping: model.track.c_f,
+        track_source,
+        bands: band_levels_with_limit(&avg.psd, avg.dk_cpm, &bands),
+        narrowband: narrowband(&avg.psd, avg.dk_cpm),
+    }
+}
+
+/// Everything derived from a recording.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Derivation {
+    pub settings: DeriveSettings,
+    pub sections: Vec<SectionResult>,
+    pub skipped: Vec<SkippedSection>,
+}
+
+/// Derives roughness spectra for consecutive sections of an in-memory recording.
+///
+/// Sections are processed in parallel; `progress(done, total)` is called after each.
+pub fn derive_recording(
+    samples: &Samples<'_>,
+    bad: &[BadRange],
+    track: &TrackSource,
+    settings: &DeriveSettings,
+    start_m: Option<f64>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Derivation, DeriveError> {
+    use rayon::prelude::*;
+    samples.check()?;
+    if samples.position_m.len() < 2 {
+        return Err(DeriveError::NoUsableSection {
+            reason: "the recording has fewer than 2 samples".into(),
+        });
+    }
+    let plan = plan_sections(
+        samples.position_m[0],
+        samples.covered_end_m(),
+        start_m,
+        settings,
+    )?;
+    let total = plan.sections.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let outcomes: Vec<SectionOutcome> = plan
+        .sections
+        .par_iter()
+        .map_init(Deriver::new, |d, span| {
+            let (offset, data) = samples.between(span.start_m, span.end_m);
+            let local_bad = relative_bad(bad, offset, data.position_m.len());
+            let (model, source) = track.model_for(span.start_m, span.end_m);
+            let out = d.derive_section(span, &data, &local_bad, &model, source, settings);
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n, total);
+            out
+        })
+        .collect();
+    let mut sections = Vec::new();
+    let mut skipped = Vec::new();
+    for o in outcomes {
+        match o {
+            SectionOutcome::Derived(s) => sections.push(*s),
+            SectionOutcome::Skipped(s) => skipped.push(s),
+        }
+    }
+    skipped.extend(plan.remainder);
+    if sections.is_empty() {
+        let reasons: Vec<String> = skipped.iter().map(|s| s.reason.clone()).collect();
+        return Err(DeriveError::NoUsableSection {
+            reason: reasons.join("; "),
+        });
+    }
+    Ok(Derivation {
+        settings: *settings,
+        sections,
+        skipped,
+    })
+}
+
+/// Bad ranges shifted to a slice that starts at `offset` and has `len` samples.
+pub fn relative_bad(bad: &[BadRange], offset: usize, len: usize) -> Vec<BadRange> {
+    bad.iter()
+        .filter(|b| b.range.end > offset && b.range.start < offset + len)
+        .map(|b| BadRange {
+            range: b.range.start.saturating_sub(offset)..(b.range.end - offset).min(len),
+            reason: b.reason.clone(),
+        })
+        .collect()
+}
