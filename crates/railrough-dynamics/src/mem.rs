@@ -338,7 +338,7 @@ pub enum Contact {
 
 /// Mesh, absorber and time-step settings of the simulator.
 ///
-/// The defaults give a 149-node mesh (296 beam DOFs) and reproduce |H| of the paper's Eq. (2)
+/// The defaults give a 149-node mesh (294 beam DOFs) and reproduce |H| of the paper's Eq. (2)
 /// within 0.03 dB from 20 Hz to 5 kHz at 10-30 m/s on the Table 1 track and on a soft
 /// ballasted track; see `tests/simulator.rs` for the convergence study.
 #[derive(Debug, Clone, PartialEq)]

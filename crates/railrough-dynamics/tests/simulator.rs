@@ -242,6 +242,41 @@ fn mem_receptance_at_rest_matches_euler_winkler() {
     }
 }
 
+#[test]
+fn default_mesh_is_graded_symmetric_and_close_to_the_closed_form() {
+    let settings = SimSettings::default();
+    let nodes = settings.mesh_nodes().expect("valid settings");
+    assert_eq!(nodes.len(), 149);
+    let c = (nodes.len() - 1) / 2;
+    assert!(nodes[c].abs() < 1e-15);
+    for i in 0..c {
+        // Mirror symmetry to rounding of the scaled node sums.
+        assert!((nodes[c + 1 + i] + nodes[c - 1 - i]).abs() < 1e-12);
+    }
+    let h: Vec<f64> = nodes.windows(2).map(|w| w[1] - w[0]).collect();
+    let (hmin, hmax) = h
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(a, b), &x| (a.min(x), b.max(x)));
+    // The half-mesh is scaled down by less than one element's worth (0.2 m in 12 m).
+    assert!(hmin <= settings.contact_element_m && hmin > 0.98 * settings.contact_element_m);
+    assert!(hmax <= settings.max_element_m && hmax > 0.98 * settings.max_element_m);
+    assert!((nodes[nodes.len() - 1] - settings.half_length_m).abs() < 1e-12);
+
+    let track = Model::table1().track;
+    let beam = MemBeam::new(&track, 0.0, &settings).expect("valid beam");
+    assert_eq!(beam.dof_count(), 294);
+    let mut worst: f64 = 0.0;
+    for f in [1.0, 20.0, 63.0, 177.0, 255.0, 500.0, 1335.0, 2000.0, 5000.0] {
+        let w = 2.0 * PI * f;
+        let mem = beam.point_receptance(w).expect("nonsingular");
+        let exact = euler_winkler_receptance(track.m_r, track.ei, track.k_f, track.c_f, w);
+        worst = worst.max((mem / exact - 1.0).norm());
+    }
+    // The short default absorber reflects most near 255 Hz (0.16 %, which moves |H| by
+    // 0.014 dB); 0.5 % bounds it with margin while still catching a poor absorber.
+    assert!(worst < 5e-3, "default mesh receptance error {worst:.2e}");
+}
+
 // ---------------------------------------------------------------------------------------
 // Time domain helpers
 // ---------------------------------------------------------------------------------------

@@ -18,7 +18,7 @@
 //! The contact force F' at the end of the step is the only coupling. Each subsystem's
 //! increment is an affine function of F' (a Schur complement on one unknown): with
 //! z_b = K^_b^-1 e_c and z_v = K^_v^-1 e_w, the compression at the end of the step is
-//! d' = d_p - s F' with the compliance s = z_v[w] + z_b[c]. The contact law then fixes F'
+//! d' = d_p - s F' with the compliance `s = z_v[w] + z_b[c]`. The contact law then fixes F'
 //! from a scalar equation, exactly as a monolithic Newmark step with the contact spring in
 //! its matrix would, at the cost of one banded solve per step.
 
