@@ -25,7 +25,7 @@ pub use error::DeriveError;
 pub use identify::{identify_recording, identify_section, Identified, IdentifiedSection};
 pub use plan::{plan_sections, DeriveSettings, SectionPlan, SectionSpan, SkippedSection};
 pub use section::{
-    derive_recording, BadRange, BandLevel, Conversion, Derivation, Deriver, ExcludedSegment,
+    derive_recording, max_band_error_db, profile_spectrum, BadRange, BandLevel, Conversion, Derivation, Deriver, ExcludedSegment,
     Narrowband, Samples, SectionAverage, SectionOutcome, SectionResult, TrackParams, TrackSource,
 };
 pub use separate::{separate_section, SeparateSettings, SeparatedSection};

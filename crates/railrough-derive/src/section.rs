@@ -683,3 +683,59 @@ pub fn relative_bad(bad: &[BadRange], offset: usize, len: usize) -> Vec<BadRange
         })
         .collect()
 }
+
+/// The actual spectrum of a roughness profile sampled every `dx_m` metres from position 0,
+/// by the same procedure as a derivation (the same distance-aligned Hann segments from
+/// `start_m`, the same averaging and bands): what a derived spectrum is compared with.
+///
+/// Returns the narrowband average (density per cycle/m on j / L) and the band levels of
+/// `bands`.
+pub fn profile_spectrum(
+    values_m: &[f64],
+    dx_m: f64,
+    start_m: f64,
+    settings: &DeriveSettings,
+    bands: &[Band],
+) -> Result<(Vec<f64>, Vec<BandLevel>), DeriveError> {
+    let position: Vec<f64> = (0..values_m.len()).map(|i| i as f64 * dx_m).collect();
+    let segs = distance_segments(
+        &position,
+        start_m,
+        settings.segment_length_m,
+        settings.segments,
+        settings.overlap,
+    )?;
+    let mut p = Periodogram::new();
+    let mut buf = Vec::new();
+    let dk = 1.0 / settings.segment_length_m;
+    let n_grid = (0.5 / dx_m / dk).floor() as usize + 1;
+    let mut acc = vec![0.0; n_grid];
+    let detrend = if settings.remove_mean {
+        Detrend::Constant
+    } else {
+        Detrend::None
+    };
+    for seg in &segs {
+        let x = &values_m[seg.range.clone()];
+        // Sampling in distance: "fs" is samples per metre, so the density is per cycle/m.
+        p.psd_into(x, 1.0 / dx_m, detrend, &mut buf)?;
+        let src_dk = 1.0 / (x.len() as f64 * dx_m);
+        accumulate_interpolated(&buf, src_dk, &mut acc, dk);
+    }
+    for a in acc.iter_mut() {
+        *a /= segs.len() as f64;
+    }
+    let levels = band_levels_with_limit(&acc, dk, bands);
+    Ok((acc, levels))
+}
+
+/// Largest absolute difference between two band-level lists over the bands they share, dB.
+pub fn max_band_error_db(a: &[BandLevel], b: &[BandLevel]) -> f64 {
+    a.iter()
+        .filter_map(|x| {
+            b.iter()
+                .find(|y| (y.wavelength_m / x.wavelength_m - 1.0).abs() < 1e-6)
+                .map(|y| (x.level_db - y.level_db).abs())
+        })
+        .fold(0.0, f64::max)
+}

@@ -1,0 +1,51 @@
+//! Round trip: roughness -> simulated ABA -> derived roughness (issues 4 and 5).
+
+mod common;
+
+use common::*;
+use railrough_derive::{
+    derive_recording, max_band_error_db, profile_spectrum, SectionResult, TrackSource,
+};
+use railrough_dynamics::{Model, SpeedProfile};
+use railrough_spectra::Band;
+
+const SEED: u64 = 0x150_3095;
+
+fn derive_one(model: &Model, speed: SpeedProfile, v_mean: f64, seed: u64) -> (SectionResult, f64) {
+    let fs = 25600.0;
+    let s = paper_settings();
+    let length = START_M + s.section_length_m() + 1.0;
+    let rail = iso_rail(length + 5.0, v_mean * 1.3, fs, seed);
+    let out = run(model, &speed, length, fs, &rail);
+    let d = derive_recording(
+        &samples(&out, fs),
+        &[],
+        &TrackSource::Fixed(*model),
+        &s,
+        Some(START_M),
+        &|_, _| {},
+    )
+    .expect("derive");
+    let sec = d.sections[0].clone();
+    let bands: Vec<Band> = sec
+        .bands
+        .iter()
+        .filter_map(|b| Band::from_nominal_wavelength(b.wavelength_m))
+        .collect();
+    let (_, actual) = profile_spectrum(&rail.values_m, rail.dx_m, START_M, &s, &bands).unwrap();
+    for (d, a) in sec.bands.iter().zip(&actual) {
+        eprintln!("{:>8.4} m  derived {:7.2} dB  actual {:7.2} dB  diff {:+.2}", d.wavelength_m, d.level_db, a.level_db, d.level_db - a.level_db);
+    }
+    let err = max_band_error_db(&sec.bands, &actual);
+    (sec, err)
+}
+
+#[test]
+fn iso_limit_roughness_at_20_mps_table1_is_recovered_within_1_db() {
+    let (sec, err) = derive_one(&Model::table1(), SpeedProfile::Constant(20.0), 20.0, SEED);
+    // 1 m down to 4 mm at 20 m/s and 25.6 kHz (INTERFACE.md).
+    assert!((sec.bands[0].wavelength_m - 1.0).abs() < 1e-9);
+    assert!((sec.bands.last().unwrap().wavelength_m - 0.004).abs() < 1e-9);
+    // Issue 4: every band within 1 dB with the exact parameters.
+    assert!(err < 1.0, "max band error {err:.2} dB");
+}
