@@ -20,12 +20,15 @@ pub mod identify;
 pub mod plan;
 pub mod section;
 pub mod separate;
+pub mod wheel;
 
 pub use error::DeriveError;
 pub use identify::{identify_recording, identify_section, Identified, IdentifiedSection};
 pub use plan::{plan_sections, DeriveSettings, SectionPlan, SectionSpan, SkippedSection};
 pub use section::{
-    derive_recording, max_band_error_db, profile_spectrum, BadRange, BandLevel, Conversion, Derivation, Deriver, ExcludedSegment,
-    Narrowband, Samples, SectionAverage, SectionOutcome, SectionResult, TrackParams, TrackSource,
+    derive_recording, max_band_error_db, profile_spectrum, BadRange, BandLevel, Conversion,
+    Derivation, Deriver, ExcludedSegment, Narrowband, Samples, SectionAverage, SectionOutcome,
+    SectionResult, TrackParams, TrackSource,
 };
 pub use separate::{separate_section, SeparateSettings, SeparatedSection};
+pub use wheel::{subtract_wheel, WheelBand, WheelSpectrum, WHEEL_SPECTRUM_KIND};

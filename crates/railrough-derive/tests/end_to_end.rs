@@ -34,7 +34,13 @@ fn derive_one(model: &Model, speed: SpeedProfile, v_mean: f64, seed: u64) -> (Se
         .collect();
     let (_, actual) = profile_spectrum(&rail.values_m, rail.dx_m, START_M, &s, &bands).unwrap();
     for (d, a) in sec.bands.iter().zip(&actual) {
-        eprintln!("{:>8.4} m  derived {:7.2} dB  actual {:7.2} dB  diff {:+.2}", d.wavelength_m, d.level_db, a.level_db, d.level_db - a.level_db);
+        eprintln!(
+            "{:>8.4} m  derived {:7.2} dB  actual {:7.2} dB  diff {:+.2}",
+            d.wavelength_m,
+            d.level_db,
+            a.level_db,
+            d.level_db - a.level_db
+        );
     }
     let err = max_band_error_db(&sec.bands, &actual);
     (sec, err)

@@ -5,6 +5,7 @@
 //! unit) and `pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()>`.
 
 pub mod model;
+pub mod recording;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};

@@ -2,9 +2,9 @@
 //! derive, and compare with the actual roughness.
 #![allow(dead_code)]
 
-use railrough_derive::{Samples, DeriveSettings};
+use railrough_derive::{DeriveSettings, Samples};
 use railrough_dynamics::{simulate, Contact, Model, SimOutput, SimSettings, SpeedProfile};
-use railrough_spectra::{synthesize, Band, Profile, SynthesisSpec, iso3095_2013_limit_extended};
+use railrough_spectra::{iso3095_2013_limit_extended, synthesize, Band, Profile, SynthesisSpec};
 
 /// Profile sample spacing, m: 0.25 mm resolves the shortest synthesised band (2 mm) with
 /// 8 samples per wavelength.
@@ -36,7 +36,13 @@ pub fn iso_rail(length_m: f64, speed_mps: f64, fs_hz: f64, seed: u64) -> Profile
 }
 
 /// Runs the simulator with linear contact and no wheel roughness.
-pub fn run(model: &Model, speed: &SpeedProfile, length_m: f64, fs: f64, rail: &Profile) -> SimOutput {
+pub fn run(
+    model: &Model,
+    speed: &SpeedProfile,
+    length_m: f64,
+    fs: f64,
+    rail: &Profile,
+) -> SimOutput {
     simulate(
         model,
         speed,

@@ -1,0 +1,92 @@
+//! Loading a recording for the analysis commands (derive, identify, separate): read and
+//! validate it, turn its faults into sample runs the pipeline leaves out, and make the
+//! positions usable.
+
+use anyhow::Context as _;
+use railrough_derive::{BadRange, Samples};
+use railrough_io::{read_recording, Fault, FaultKind, ReadOptions, Recording};
+use serde::Serialize;
+use std::path::Path;
+
+/// A recording ready for the pipeline.
+pub struct Loaded {
+    pub rec: Recording,
+    /// Positions with reversing runs held at the furthest point reached, so they are
+    /// non-decreasing (the held samples are also in `bad`).
+    pub position_m: Vec<f64>,
+    pub bad: Vec<BadRange>,
+}
+
+/// One fault as reported in the JSON output.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultReport {
+    pub kind: &'static str,
+    pub start_index: usize,
+    pub end_index: usize,
+    pub start_m: f64,
+    pub end_m: f64,
+    pub detail: String,
+}
+
+impl Loaded {
+    pub fn samples(&self) -> Samples<'_> {
+        Samples {
+            time_s: &self.rec.time_s,
+            accel_mps2: &self.rec.accel_mps2,
+            position_m: &self.position_m,
+            sample_rate_hz: self.rec.sample_rate_hz,
+        }
+    }
+
+    pub fn fault_reports(&self) -> Vec<FaultReport> {
+        self.rec.faults.iter().map(report).collect()
+    }
+}
+
+fn report(f: &Fault) -> FaultReport {
+    FaultReport {
+        kind: f.kind.name(),
+        start_index: f.start_index,
+        end_index: f.end_index,
+        start_m: f.start_m,
+        end_m: f.end_m,
+        detail: f.detail.clone(),
+    }
+}
+
+/// Reads `path` (with `--speed` when the file has neither positions nor speeds).
+pub fn load(path: &Path, speed_mps: Option<f64>) -> anyhow::Result<Loaded> {
+    let opts = match speed_mps {
+        Some(v) => ReadOptions::with_speed(v),
+        None => ReadOptions::default(),
+    };
+    let rec = read_recording(path, &opts)
+        .with_context(|| format!("cannot use recording {}", path.display()))?;
+    let mut position_m = rec.position_m.clone();
+    let mut furthest = f64::NEG_INFINITY;
+    for x in position_m.iter_mut() {
+        if *x < furthest {
+            *x = furthest;
+        } else {
+            furthest = *x;
+        }
+    }
+    let bad = rec
+        .faults
+        .iter()
+        .map(|f| BadRange {
+            // A gap's two neighbouring samples are kept, but no segment may span the gap:
+            // marking both makes every segment that holds the gap excluded.
+            range: match f.kind {
+                FaultKind::Gap => f.start_index..(f.end_index.max(f.start_index + 2)),
+                _ => f.start_index..f.end_index,
+            },
+            reason: format!("{}: {}", f.kind.name(), f.detail),
+        })
+        .collect();
+    Ok(Loaded {
+        rec,
+        position_m,
+        bad,
+    })
+}
