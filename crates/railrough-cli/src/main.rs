@@ -32,12 +32,16 @@ enum Commands {
     /// The vehicle-track model: P2 resonance, static track stiffness and the
     /// roughness-to-acceleration transfer function |H(f)|.
     Model(commands::model::Args),
+    /// Run the paper's experiments end to end on built-in defaults (Table 1, ISO 3095:2013
+    /// roughness, seeded) and write figures, tables and summary.json.
+    Reproduce(commands::reproduce::Args),
 }
 
 impl Commands {
     fn run(self, ctx: &Context) -> anyhow::Result<()> {
         match self {
             Commands::Model(args) => commands::model::run(args, ctx),
+            Commands::Reproduce(args) => commands::reproduce::run(args, ctx),
         }
     }
 }

@@ -6,6 +6,7 @@
 
 pub mod model;
 pub mod recording;
+pub mod reproduce;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
