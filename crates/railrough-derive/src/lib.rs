@@ -20,6 +20,7 @@ pub mod identify;
 pub mod plan;
 pub mod section;
 pub mod separate;
+pub mod stream;
 pub mod wheel;
 
 pub use error::DeriveError;
@@ -31,4 +32,5 @@ pub use section::{
     SectionResult, TrackParams, TrackSource,
 };
 pub use separate::{separate_section, SeparateSettings, SeparatedSection};
+pub use stream::StreamDeriver;
 pub use wheel::{subtract_wheel, WheelBand, WheelSpectrum, WHEEL_SPECTRUM_KIND};

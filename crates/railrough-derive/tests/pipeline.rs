@@ -244,3 +244,59 @@ fn every_section_is_derived_or_skipped() {
         .flat_map(|s| &s.segments_excluded)
         .any(|e| e.reason.contains("time gap")));
 }
+
+#[test]
+fn streaming_gives_the_same_sections_as_a_whole_recording() {
+    let fs = 2000.0;
+    let (t, x, mut a) = recording(fs, 2.05, |t| 9.0 + 2.0 * t);
+    for v in a.iter_mut().take(1250).skip(1200) {
+        *v = f64::NAN;
+    }
+    let bad = vec![BadRange {
+        range: 2500..2502,
+        reason: "gap: 0.01 s".into(),
+    }];
+    let s = small_settings();
+    let track = TrackSource::Fixed(Model::table1());
+    let data = Samples {
+        time_s: &t,
+        accel_mps2: &a,
+        position_m: &x,
+        sample_rate_hz: fs,
+    };
+    let whole = derive_recording(&data, &bad, &track, &s, Some(0.5), &|_, _| {}).unwrap();
+    for chunk in [1usize, 333, 1000, 100_000] {
+        let mut st = railrough_derive::StreamDeriver::new(s, track.clone(), Some(0.5), fs).unwrap();
+        let mut i = 0;
+        while i < t.len() {
+            let j = (i + chunk).min(t.len());
+            // Faults are delivered with the chunk in which they end.
+            let f: Vec<BadRange> = bad
+                .iter()
+                .filter(|b| b.range.end > i && b.range.end <= j)
+                .cloned()
+                .collect();
+            st.push(&t[i..j], &a[i..j], &x[i..j], f, j).unwrap();
+            i = j;
+        }
+        let peak = st.peak_buffered;
+        let streamed = st.finish().unwrap();
+        assert_eq!(
+            streamed.sections.len(),
+            whole.sections.len(),
+            "chunk {chunk}"
+        );
+        assert_eq!(streamed.skipped.len(), whole.skipped.len(), "chunk {chunk}");
+        for (p, q) in streamed.sections.iter().zip(&whole.sections) {
+            // Same samples, same arithmetic: identical up to the order of float sums.
+            assert_eq!(p.segments_used, q.segments_used);
+            for (u, w) in p.bands.iter().zip(&q.bands) {
+                assert!((u.level_db - w.level_db).abs() < 1e-9, "chunk {chunk}");
+            }
+        }
+        if chunk <= 1000 {
+            // Bounded memory: about a section (3 m, ~700 samples) plus a chunk.
+            assert!(peak < 1200 + chunk, "chunk {chunk}: peak {peak} samples");
+        }
+    }
+}
