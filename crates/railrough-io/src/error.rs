@@ -181,12 +181,13 @@ pub enum IoError {
         allowed: &'static str,
     },
 
-    /// The CSV layer reported an error that is not about one field.
-    #[error("{origin}line {line}: malformed CSV: {message}")]
-    Csv {
+    /// A line longer than any recording or profile line can be (a binary file, or a file
+    /// without line breaks).
+    #[error("{origin}line {line} is longer than {max_bytes} bytes; is this a CSV file?")]
+    LineTooLong {
         origin: Origin,
         line: u64,
-        message: String,
+        max_bytes: usize,
     },
 
     /// A data row has too few fields to hold a required column.
@@ -296,7 +297,7 @@ impl IoError {
             | MissingColumn { origin, .. }
             | DuplicateColumn { origin, .. }
             | NoPositionOrSpeed { origin, .. }
-            | Csv { origin, .. }
+            | LineTooLong { origin, .. }
             | ShortRow { origin, .. }
             | InvalidNumber { origin, .. }
             | NonFinite { origin, .. }
@@ -326,7 +327,7 @@ impl IoError {
             | MissingColumn { origin, .. }
             | DuplicateColumn { origin, .. }
             | NoPositionOrSpeed { origin, .. }
-            | Csv { origin, .. }
+            | LineTooLong { origin, .. }
             | ShortRow { origin, .. }
             | InvalidNumber { origin, .. }
             | NonFinite { origin, .. }

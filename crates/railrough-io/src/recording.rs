@@ -6,10 +6,13 @@ use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
-use csv::ByteRecord;
-
 use crate::error::{IoError, Origin};
 use crate::faults::{sort_faults, Fault, FaultOptions, FaultScanner};
+use crate::text::{
+    is_skipped, number_field, parse_number, skip_field, split_lines, BlockLines, Fields, LineError,
+    LineReader,
+};
+use rayon::prelude::*;
 
 /// Column names of a recording.
 pub mod columns {
@@ -201,20 +204,34 @@ pub fn read_recording_from_reader<R: Read>(
 /// Intervals used to find the sample rate before any row is handed out.
 const CALIBRATION_INTERVALS: usize = 1024;
 
-#[derive(Debug, Clone, Copy)]
+/// Marks a column the reader does not use.
+const NO_SLOT: u8 = u8::MAX;
+
+/// Column names by slot, the order of values in a row.
+const SLOT_NAMES: [&str; 4] = [
+    columns::TIME,
+    columns::ACCEL,
+    columns::POSITION,
+    columns::SPEED,
+];
+
+#[derive(Debug, Clone)]
 struct Columns {
     time: usize,
     accel: usize,
     position: Option<usize>,
     speed: Option<usize>,
+    /// The slot of every column up to the last one used (fields after it are not looked
+    /// at), or [`NO_SLOT`].
+    slots: Vec<u8>,
 }
 
 #[derive(Debug, Clone, Copy)]
 struct RawRow {
     line: u64,
     t: f64,
-    /// Decimal resolution of the printed time, s.
-    t_res: f64,
+    /// Decimal exponent of the last printed digit of the time.
+    t_res_exp: i32,
     a: f64,
     x: f64,
     v: f64,
@@ -229,19 +246,22 @@ struct Previous {
 
 /// An incremental recording reader: rows come out in chunks, validated across chunk
 /// boundaries exactly as a whole read validates them, with memory bounded by the chunk size
-/// (plus 1025 rows read ahead at the start to find the sample rate).
+/// plus what is parsed ahead: 1 MiB of input (about 20 000 rows), and at the start at
+/// least 1025 rows to find the sample rate.
 ///
 /// Format: a header line naming the columns, then one row per sample, comma-separated.
 /// Columns are found by name (`time_s`, `accel_mps2`, `position_m`, `speed_mps`); other
-/// columns are ignored; whitespace around fields and names, blank lines, `#` comment lines
-/// and a UTF-8 byte-order mark are tolerated. Field values are read with Rust's `f64`
-/// parser (`1.5`, `-2e-3`, `NaN`, `inf`); an empty field is an error, not a missing value.
+/// columns are ignored; whitespace around fields and names, blank lines, `#` comment lines,
+/// `\n`, `\r\n` or `\r` line ends and a UTF-8 byte-order mark are tolerated. Fields may be
+/// double-quoted (a text column may then hold commas) but may not span lines. Numbers are
+/// what Rust's `f64` parser accepts (`1.5`, `-2e-3`, `NaN`, `inf`), read to the same bits;
+/// an empty field is an error, not a missing value. Lines are parsed in parallel blocks on
+/// the rayon thread pool, then checked in order, so errors are those of a line-by-line read.
 ///
 /// Which conditions are fatal and which are faults is listed in the crate docs. After an
 /// error the reader yields nothing more.
 pub struct RecordingReader<R: Read> {
-    csv: csv::Reader<LineCounter<R>>,
-    record: ByteRecord,
+    lines: LineReader<R>,
     origin: Origin,
     cols: Columns,
     header: Vec<String>,
@@ -249,8 +269,13 @@ pub struct RecordingReader<R: Read> {
     source: PositionSource,
     dt: f64,
     pending: VecDeque<RawRow>,
+    /// Rows parsed ahead, and the error that follows them.
+    raw: VecDeque<RawRow>,
+    raw_error: Option<IoError>,
     raw_prev: Option<f64>,
     prev: Option<Previous>,
+    /// The finest printed time resolution so far, as a decimal exponent and as seconds.
+    t_res_exp: i32,
     t_res: f64,
     t0: f64,
     x0: f64,
@@ -276,8 +301,9 @@ impl RecordingReader<File> {
 impl<R: Read> RecordingReader<R> {
     /// A reader over any byte source; errors name no file.
     ///
-    /// Reads the header and the first 1025 rows (to find the sample rate), so header
-    /// errors, a recording of fewer than 2 rows and errors in those rows surface here.
+    /// Reads the header and at least the first 1025 rows (to find the sample rate), so
+    /// header errors, a recording of fewer than 2 rows and errors in those rows surface
+    /// here.
     pub fn new(reader: R, opts: &ReadOptions) -> Result<RecordingReader<R>, IoError> {
         RecordingReader::with_origin(reader, Origin::default(), opts)
     }
@@ -288,8 +314,8 @@ impl<R: Read> RecordingReader<R> {
         opts: &ReadOptions,
     ) -> Result<RecordingReader<R>, IoError> {
         opts.validate()?;
-        let mut csv = csv_reader(reader);
-        let header = read_header(&mut csv, &origin)?;
+        let mut lines = LineReader::new(reader);
+        let header = read_header(&mut lines, &origin)?;
         let find = |name: &'static str| find_column(&header, name, &origin);
         let cols = Columns {
             time: find(columns::TIME)?.ok_or_else(|| missing(columns::TIME, &header, &origin))?,
@@ -297,7 +323,16 @@ impl<R: Read> RecordingReader<R> {
                 .ok_or_else(|| missing(columns::ACCEL, &header, &origin))?,
             position: find(columns::POSITION)?,
             speed: find(columns::SPEED)?,
+            slots: Vec::new(),
         };
+        let used = [Some(cols.time), Some(cols.accel), cols.position, cols.speed];
+        let mut slots = vec![NO_SLOT; 1 + used.iter().flatten().max().copied().unwrap_or(0)];
+        for (slot, index) in used.iter().enumerate() {
+            if let Some(i) = index {
+                slots[*i] = slot as u8;
+            }
+        }
+        let cols = Columns { slots, ..cols };
         let source = if cols.position.is_some() {
             PositionSource::Column
         } else if cols.speed.is_some() {
@@ -311,8 +346,7 @@ impl<R: Read> RecordingReader<R> {
             });
         };
         let mut reader = RecordingReader {
-            csv,
-            record: ByteRecord::new(),
+            lines,
             origin,
             cols,
             header,
@@ -320,8 +354,11 @@ impl<R: Read> RecordingReader<R> {
             source,
             dt: f64::NAN,
             pending: VecDeque::with_capacity(CALIBRATION_INTERVALS + 1),
+            raw: VecDeque::new(),
+            raw_error: None,
             raw_prev: None,
             prev: None,
+            t_res_exp: i32::MAX,
             t_res: f64::INFINITY,
             t0: f64::NAN,
             x0: f64::NAN,
@@ -497,7 +534,10 @@ impl<R: Read> RecordingReader<R> {
     }
 
     fn process(&mut self, raw: RawRow, chunk: &mut Chunk) -> Result<(), IoError> {
-        self.t_res = self.t_res.min(raw.t_res);
+        if raw.t_res_exp < self.t_res_exp {
+            self.t_res_exp = raw.t_res_exp;
+            self.t_res = 10f64.powi(raw.t_res_exp);
+        }
         let x = match self.prev {
             None => {
                 self.t0 = raw.t;
@@ -557,66 +597,212 @@ impl<R: Read> RecordingReader<R> {
         Ok(())
     }
 
+    /// The next data row, from the queue that [`Self::refill`] fills.
     fn read_raw(&mut self) -> Result<Option<RawRow>, IoError> {
         loop {
-            match self.csv.read_byte_record(&mut self.record) {
-                Ok(true) => {}
-                Ok(false) => return Ok(None),
-                Err(e) => return Err(csv_error(e, &self.origin)),
+            if let Some(row) = self.raw.pop_front() {
+                return Ok(Some(row));
             }
-            if is_blank(&self.record) {
-                continue;
+            if let Some(e) = self.raw_error.take() {
+                return Err(e);
             }
-            let line = record_line(&mut self.csv);
-            let rec = &self.record;
-            let origin = &self.origin;
-            let (t, t_text) = field_number(rec, self.cols.time, columns::TIME, line, origin)?;
-            if !t.is_finite() {
-                return Err(non_finite(origin, line, columns::TIME, t));
+            if !self.refill()? {
+                return Ok(None);
             }
-            if let Some(prev_t) = self.raw_prev {
-                if t <= prev_t {
-                    return Err(IoError::TimeNotIncreasing {
-                        origin: origin.clone(),
-                        line,
-                        previous_s: prev_t,
-                        time_s: t,
-                    });
-                }
-            }
-            let t_res = decimal_resolution(t_text);
-            let (a, _) = field_number(rec, self.cols.accel, columns::ACCEL, line, origin)?;
-            let x = match self.cols.position {
-                Some(i) => {
-                    let (x, _) = field_number(rec, i, columns::POSITION, line, origin)?;
-                    if !x.is_finite() {
-                        return Err(non_finite(origin, line, columns::POSITION, x));
-                    }
-                    x
-                }
-                None => f64::NAN,
-            };
-            let v = match self.cols.speed {
-                Some(i) => {
-                    let (v, _) = field_number(rec, i, columns::SPEED, line, origin)?;
-                    if !v.is_finite() {
-                        return Err(non_finite(origin, line, columns::SPEED, v));
-                    }
-                    v
-                }
-                None => f64::NAN,
-            };
-            self.raw_prev = Some(t);
-            return Ok(Some(RawRow {
-                line,
-                t,
-                t_res,
-                a,
-                x,
-                v,
-            }));
         }
     }
+
+    /// Parses the next block of lines into the row queue: in parallel pieces, then in order
+    /// for what spans rows (time increasing) and for line numbers, so that rows and the first
+    /// error are those of a line-by-line read. Returns false at the end of the input.
+    fn refill(&mut self) -> Result<bool, IoError> {
+        let first_line = self.lines.lines_read() + 1;
+        let block = match self.lines.next_block(BLOCK_BYTES) {
+            Ok(Some(block)) => block,
+            Ok(None) => return Ok(false),
+            Err(e) => return Err(line_error(e, &self.origin)),
+        };
+        let cols = &self.cols;
+        let parts = if block.len() >= PARALLEL_MIN_BYTES {
+            rayon::current_num_threads().clamp(1, 8)
+        } else {
+            1
+        };
+        let pieces = split_lines(block, parts);
+        let parsed: Vec<Piece> = if pieces.len() > 1 {
+            pieces.par_iter().map(|p| parse_piece(p, cols)).collect()
+        } else {
+            pieces.iter().map(|p| parse_piece(p, cols)).collect()
+        };
+        let mut offset = first_line - 1;
+        for piece in parsed {
+            for mut row in piece.rows {
+                row.line += offset;
+                if let Some(prev_t) = self.raw_prev {
+                    if row.t <= prev_t {
+                        self.raw_error = Some(IoError::TimeNotIncreasing {
+                            origin: self.origin.clone(),
+                            line: row.line,
+                            previous_s: prev_t,
+                            time_s: row.t,
+                        });
+                        return Ok(true);
+                    }
+                }
+                self.raw_prev = Some(row.t);
+                self.raw.push_back(row);
+            }
+            if let Some(e) = piece.error {
+                self.raw_error = Some(e.into_error(&self.origin, offset));
+                return Ok(true);
+            }
+            offset += piece.lines;
+        }
+        self.lines.count_lines(offset + 1 - first_line);
+        Ok(true)
+    }
+}
+
+/// Bytes of input parsed at a time: large enough to split over the cores (about 20 000
+/// rows), small enough that reading ahead costs no memory to speak of.
+const BLOCK_BYTES: usize = 1 << 20;
+
+/// Below this a block is parsed on one thread: splitting would cost more than it saves.
+const PARALLEL_MIN_BYTES: usize = 1 << 16;
+
+/// Why a row could not be read, with its line number within its block.
+enum RowError {
+    Invalid {
+        line: u64,
+        slot: usize,
+        text: String,
+    },
+    Short {
+        line: u64,
+        slot: usize,
+        fields: usize,
+    },
+    NonFinite {
+        line: u64,
+        slot: usize,
+        value: f64,
+    },
+}
+
+impl RowError {
+    fn into_error(self, origin: &Origin, line_offset: u64) -> IoError {
+        let origin = origin.clone();
+        match self {
+            RowError::Invalid { line, slot, text } => IoError::InvalidNumber {
+                origin,
+                line: line + line_offset,
+                column: SLOT_NAMES[slot],
+                text,
+            },
+            RowError::Short { line, slot, fields } => IoError::ShortRow {
+                origin,
+                line: line + line_offset,
+                column: SLOT_NAMES[slot],
+                fields,
+            },
+            RowError::NonFinite { line, slot, value } => IoError::NonFinite {
+                origin,
+                line: line + line_offset,
+                column: SLOT_NAMES[slot],
+                value,
+            },
+        }
+    }
+}
+
+/// The rows of a piece of whole lines, up to its first bad row.
+struct Piece {
+    rows: Vec<RawRow>,
+    /// Lines in the piece (all of them when there is no error).
+    lines: u64,
+    error: Option<RowError>,
+}
+
+fn parse_piece(piece: &[u8], cols: &Columns) -> Piece {
+    let mut rows = Vec::with_capacity(piece.len() / 24);
+    let mut lines = 0;
+    for text in BlockLines::new(piece) {
+        lines += 1;
+        if is_skipped(text) {
+            continue;
+        }
+        match parse_row(text, lines, cols) {
+            Ok(row) => rows.push(row),
+            Err(error) => {
+                return Piece {
+                    rows,
+                    lines,
+                    error: Some(error),
+                }
+            }
+        }
+    }
+    Piece {
+        rows,
+        lines,
+        error: None,
+    }
+}
+
+/// One data line: the used columns parsed, time, position and speed checked finite.
+fn parse_row(text: &[u8], line: u64, cols: &Columns) -> Result<RawRow, RowError> {
+    // Values by slot: time, acceleration, position, speed.
+    let mut values = [None::<(f64, i32)>; 4];
+    let mut at = Some(0);
+    for &slot in &cols.slots {
+        let Some(i) = at else { break };
+        if slot == NO_SLOT {
+            at = skip_field(text, i);
+            continue;
+        }
+        match number_field(text, i) {
+            Ok((value, next)) => {
+                values[usize::from(slot)] = Some(value);
+                at = next;
+            }
+            Err(field) => {
+                return Err(RowError::Invalid {
+                    line,
+                    slot: usize::from(slot),
+                    text: shorten(&String::from_utf8_lossy(field)),
+                })
+            }
+        }
+    }
+    let get = |slot: usize, finite: bool| match values[slot] {
+        Some((value, _)) if finite && !value.is_finite() => {
+            Err(RowError::NonFinite { line, slot, value })
+        }
+        Some(v) => Ok(v),
+        None => Err(RowError::Short {
+            line,
+            slot,
+            fields: Fields::new(text).count(),
+        }),
+    };
+    let (t, t_res_exp) = get(0, true)?;
+    let (a, _) = get(1, false)?;
+    let x = match cols.position {
+        Some(_) => get(2, true)?.0,
+        None => f64::NAN,
+    };
+    let v = match cols.speed {
+        Some(_) => get(3, true)?.0,
+        None => f64::NAN,
+    };
+    Ok(RawRow {
+        line,
+        t,
+        t_res_exp,
+        a,
+        x,
+        v,
+    })
 }
 
 /// The sample interval from the calibration rows: the mean of the intervals that pass the
@@ -633,7 +819,11 @@ fn calibrate_interval(rows: &VecDeque<RawRow>, jitter_tolerance: f64) -> f64 {
     let mut sorted = intervals.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
-    let resolution = rows.iter().map(|r| r.t_res).fold(f64::INFINITY, f64::min);
+    let resolution = rows
+        .iter()
+        .map(|r| r.t_res_exp)
+        .min()
+        .map_or(0.0, |e| 10f64.powi(e));
     let band = jitter_tolerance * median + resolution;
     // The median itself is in the band, so the mean is over at least one interval.
     let kept: Vec<f64> = intervals
@@ -643,92 +833,29 @@ fn calibrate_interval(rows: &VecDeque<RawRow>, jitter_tolerance: f64) -> f64 {
     kept.iter().sum::<f64>() / kept.len() as f64
 }
 
-/// Counts line breaks in the bytes the CSV parser reads, because the parser's own line
-/// numbers skip comment lines and miscount `\r\n`. A line break is `\n`, or `\r` not
-/// followed by `\n`. Only the breaks ahead of the last record are kept, so memory stays
-/// bounded by the parser's buffer.
-pub(crate) struct LineCounter<R> {
-    inner: R,
-    offset: u64,
-    breaks: VecDeque<u64>,
-    pending_cr: Option<u64>,
-    lines_before: u64,
-}
-
-impl<R: Read> Read for LineCounter<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        for (i, &b) in buf[..n].iter().enumerate() {
-            let pos = self.offset + i as u64;
-            if let Some(cr) = self.pending_cr.take() {
-                if b != b'\n' {
-                    self.breaks.push_back(cr);
-                }
-            }
-            if b == b'\n' {
-                self.breaks.push_back(pos);
-            } else if b == b'\r' {
-                self.pending_cr = Some(pos);
-            }
-        }
-        self.offset += n as u64;
-        Ok(n)
-    }
-}
-
-impl<R> LineCounter<R> {
-    /// The 1-based line of the byte at `offset`. Offsets must not decrease between calls.
-    fn line_of(&mut self, offset: u64) -> u64 {
-        while self.breaks.front().is_some_and(|&b| b < offset) {
-            self.breaks.pop_front();
-            self.lines_before += 1;
-        }
-        1 + self.lines_before
-    }
-}
-
-/// The file line of the record just read: that of its last byte (its terminator, or its
-/// last character at the end of the file).
-pub(crate) fn record_line<R: Read>(csv: &mut csv::Reader<LineCounter<R>>) -> u64 {
-    let end = csv.position().byte().saturating_sub(1);
-    csv.get_mut().line_of(end)
-}
-
-pub(crate) fn csv_reader<R: Read>(reader: R) -> csv::Reader<LineCounter<R>> {
-    csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(LineCounter {
-            inner: reader,
-            offset: 0,
-            breaks: VecDeque::new(),
-            pending_cr: None,
-            lines_before: 0,
-        })
-}
-
+/// Reads the header: the first line that is neither blank nor a comment.
 pub(crate) fn read_header<R: Read>(
-    csv: &mut csv::Reader<LineCounter<R>>,
+    lines: &mut LineReader<R>,
     origin: &Origin,
 ) -> Result<Vec<String>, IoError> {
-    let headers = csv.byte_headers().map_err(|e| csv_error(e, origin))?;
-    let mut names: Vec<String> = headers
-        .iter()
-        .map(|f| String::from_utf8_lossy(f).trim().to_string())
-        .collect();
-    if let Some(first) = names.first_mut() {
-        if let Some(stripped) = first.strip_prefix('\u{feff}') {
-            *first = stripped.trim().to_string();
+    loop {
+        let text = match lines.next_line() {
+            Ok(Some((_, text))) => text,
+            Ok(None) => {
+                return Err(IoError::Empty {
+                    origin: origin.clone(),
+                })
+            }
+            Err(e) => return Err(line_error(e, origin)),
+        };
+        let text = text.strip_prefix(b"\xef\xbb\xbf").unwrap_or(text);
+        if is_skipped(text) {
+            continue;
         }
+        return Ok(Fields::new(text)
+            .map(|f| String::from_utf8_lossy(f).into_owned())
+            .collect());
     }
-    if names.iter().all(|n| n.is_empty()) {
-        return Err(IoError::Empty {
-            origin: origin.clone(),
-        });
-    }
-    Ok(names)
 }
 
 pub(crate) fn find_column(
@@ -755,21 +882,16 @@ pub(crate) fn missing(column: &'static str, header: &[String], origin: &Origin) 
     }
 }
 
-pub(crate) fn is_blank(record: &ByteRecord) -> bool {
-    record.len() == 1 && record[0].is_empty()
-}
-
-pub(crate) fn csv_error(e: csv::Error, origin: &Origin) -> IoError {
-    let line = e.position().map_or(0, |p| p.line());
-    match e.into_kind() {
-        csv::ErrorKind::Io(source) => IoError::Read {
+pub(crate) fn line_error(e: LineError, origin: &Origin) -> IoError {
+    match e {
+        LineError::Io(source) => IoError::Read {
             origin: origin.clone(),
             source,
         },
-        other => IoError::Csv {
+        LineError::TooLong { line } => IoError::LineTooLong {
             origin: origin.clone(),
             line,
-            message: format!("{other:?}"),
+            max_bytes: crate::text::MAX_LINE,
         },
     }
 }
@@ -783,29 +905,19 @@ pub(crate) fn non_finite(origin: &Origin, line: u64, column: &'static str, value
     }
 }
 
-/// The number in field `index`, and its text.
-pub(crate) fn field_number<'r>(
-    record: &'r ByteRecord,
-    index: usize,
+/// The number in a field, and the decimal exponent of its last printed digit.
+pub(crate) fn number(
+    bytes: &[u8],
     column: &'static str,
     line: u64,
     origin: &Origin,
-) -> Result<(f64, &'r str), IoError> {
-    let bytes = record.get(index).ok_or_else(|| IoError::ShortRow {
-        origin: origin.clone(),
-        line,
-        column,
-        fields: record.len(),
-    })?;
-    let invalid = || IoError::InvalidNumber {
+) -> Result<(f64, i32), IoError> {
+    parse_number(bytes).ok_or_else(|| IoError::InvalidNumber {
         origin: origin.clone(),
         line,
         column,
         text: shorten(&String::from_utf8_lossy(bytes)),
-    };
-    let text = std::str::from_utf8(bytes).map_err(|_| invalid())?;
-    let value = text.parse::<f64>().map_err(|_| invalid())?;
-    Ok((value, text))
+    })
 }
 
 /// Long garbage fields would make a message of many lines; 40 characters identify a field.
@@ -816,40 +928,5 @@ fn shorten(text: &str) -> String {
     } else {
         let head: String = text.chars().take(MAX).collect();
         format!("{head}...")
-    }
-}
-
-/// The step of the last printed digit of a decimal number: `0.000039` -> 1e-6,
-/// `3.90625e-05` -> 1e-10, `12` -> 1.
-fn decimal_resolution(text: &str) -> f64 {
-    let (mantissa, exponent) = match text.find(['e', 'E']) {
-        Some(i) => (&text[..i], text[i + 1..].parse::<i32>().unwrap_or(0)),
-        None => (text, 0),
-    };
-    let fraction_digits = match mantissa.find('.') {
-        Some(i) => mantissa[i + 1..].len() as i32,
-        None => 0,
-    };
-    10f64.powi(exponent.saturating_sub(fraction_digits))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::decimal_resolution;
-
-    #[test]
-    fn resolution_of_printed_numbers() {
-        // Powers of ten from powi are within an ulp or two; 1e-12 relative is far tighter
-        // than any use (a tolerance) needs and far looser than the rounding.
-        for (text, res) in [
-            ("0.000039", 1e-6),
-            ("3.90625e-05", 1e-10),
-            ("12", 1.0),
-            ("1.5E3", 100.0),
-            ("-2.25", 0.01),
-        ] {
-            let got = decimal_resolution(text);
-            assert!((got - res).abs() <= 1e-12 * res, "{text}: {got} vs {res}");
-        }
     }
 }

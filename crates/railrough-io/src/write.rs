@@ -4,13 +4,9 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Write};
 use std::path::Path;
 
-use csv::ByteRecord;
-
 use crate::error::{IoError, Origin};
-use crate::recording::{
-    csv_error, csv_reader, field_number, find_column, is_blank, missing, non_finite, read_header,
-    record_line,
-};
+use crate::recording::{find_column, line_error, missing, non_finite, number, read_header};
+use crate::text::{is_skipped, Fields, LineReader};
 
 /// Column names of a roughness profile.
 pub mod profile_columns {
@@ -130,33 +126,48 @@ pub fn read_profile_from_reader<R: Read>(reader: R) -> Result<(Vec<f64>, Vec<f64
 
 fn read_profile<R: Read>(reader: R, origin: Origin) -> Result<(Vec<f64>, Vec<f64>), IoError> {
     use profile_columns::{POSITION, ROUGHNESS};
-    let mut csv = csv_reader(reader);
-    let header = read_header(&mut csv, &origin)?;
+    let mut lines = LineReader::new(reader);
+    let header = read_header(&mut lines, &origin)?;
     let xi = find_column(&header, POSITION, &origin)?
         .ok_or_else(|| missing(POSITION, &header, &origin))?;
     let ri = find_column(&header, ROUGHNESS, &origin)?
         .ok_or_else(|| missing(ROUGHNESS, &header, &origin))?;
-    let mut record = ByteRecord::new();
+    let needed = 1 + xi.max(ri);
     let mut xs = Vec::new();
     let mut rs = Vec::new();
     loop {
-        match csv.read_byte_record(&mut record) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => return Err(csv_error(e, &origin)),
-        }
-        if is_blank(&record) {
+        let (line, text) = match lines.next_line() {
+            Ok(Some(l)) => l,
+            Ok(None) => break,
+            Err(e) => return Err(line_error(e, &origin)),
+        };
+        if is_skipped(text) {
             continue;
         }
-        let line = record_line(&mut csv);
-        let (x, _) = field_number(&record, xi, POSITION, line, &origin)?;
-        if !x.is_finite() {
-            return Err(non_finite(&origin, line, POSITION, x));
+        let (mut x_field, mut r_field) = (None, None);
+        for (k, field) in Fields::new(text).enumerate().take(needed) {
+            if k == xi {
+                x_field = Some(field);
+            } else if k == ri {
+                r_field = Some(field);
+            }
         }
-        let (r, _) = field_number(&record, ri, ROUGHNESS, line, &origin)?;
-        if !r.is_finite() {
-            return Err(non_finite(&origin, line, ROUGHNESS, r));
-        }
+        let get = |field: Option<&[u8]>, column| -> Result<f64, IoError> {
+            let bytes = field.ok_or_else(|| IoError::ShortRow {
+                origin: origin.clone(),
+                line,
+                column,
+                fields: Fields::new(text).count(),
+            })?;
+            let (value, _) = number(bytes, column, line, &origin)?;
+            if value.is_finite() {
+                Ok(value)
+            } else {
+                Err(non_finite(&origin, line, column, value))
+            }
+        };
+        let x = get(x_field, POSITION)?;
+        let r = get(r_field, ROUGHNESS)?;
         if let Some(&prev) = xs.last() {
             if x <= prev {
                 return Err(IoError::PositionNotIncreasing {
