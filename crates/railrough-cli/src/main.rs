@@ -35,6 +35,9 @@ enum Commands {
     /// Run the paper's experiments end to end on built-in defaults (Table 1, ISO 3095:2013
     /// roughness, seeded) and write figures, tables and summary.json.
     Reproduce(commands::reproduce::Args),
+    /// Simulate an axle-box acceleration recording (moving-element vehicle-track model) from
+    /// a simulation file, with synthesised, measured or zero rail and wheel roughness.
+    Simulate(commands::simulate::Args),
 }
 
 impl Commands {
@@ -42,6 +45,7 @@ impl Commands {
         match self {
             Commands::Model(args) => commands::model::run(args, ctx),
             Commands::Reproduce(args) => commands::reproduce::run(args, ctx),
+            Commands::Simulate(args) => commands::simulate::run(args, ctx),
         }
     }
 }

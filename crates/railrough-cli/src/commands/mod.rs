@@ -7,6 +7,7 @@
 pub mod model;
 pub mod recording;
 pub mod reproduce;
+pub mod simulate;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
