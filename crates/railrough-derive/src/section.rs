@@ -102,6 +102,10 @@ pub struct BadRange {
 }
 
 /// Foundation parameters identified for a stretch of track (from `railrough identify`).
+///
+/// Deserialises from one section of `railrough identify --json` (other fields are ignored);
+/// a missing `trustworthy` reads as true, so a hand-written stretch needs only the four
+/// numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct TrackParams {
     /// Start of the stretch, m.
@@ -112,6 +116,13 @@ pub struct TrackParams {
     pub foundation_stiffness: f64,
     /// Foundation damping per length c'_f, N s/m^2.
     pub foundation_damping: f64,
+    /// Whether the identification raised no flag; untrustworthy stretches are never used.
+    #[serde(default = "yes")]
+    pub trustworthy: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Where each section's track parameters come from.
@@ -119,43 +130,53 @@ pub struct TrackParams {
 pub enum TrackSource {
     /// The same model everywhere.
     Fixed(Model),
-    /// A base model whose foundation is replaced per section by the identified stretch that
-    /// overlaps the section most (or, if none overlaps, the nearest one).
+    /// A base model whose foundation is replaced per section by the trustworthy identified
+    /// stretch that overlaps the section most; sections that no trustworthy stretch overlaps
+    /// keep the base model's foundation (the model file's).
     Identified {
         base: Model,
         stretches: Vec<TrackParams>,
     },
 }
 
+/// Overlap of [a0, a1) and [b0, b1), m (negative when they are apart).
+fn overlap_m(a0: f64, a1: f64, b0: f64, b1: f64) -> f64 {
+    a1.min(b1) - a0.max(b0)
+}
+
 impl TrackSource {
-    /// The model for a section and a description of where its foundation came from.
+    /// The model for a section from `start_m` to `end_m` (m) and a description of where its
+    /// foundation came from ("model file", "identified 0.0-124.0 m", or "model file (...)"
+    /// saying why no identified stretch was used).
     pub fn model_for(&self, start_m: f64, end_m: f64) -> (Model, String) {
         match self {
             TrackSource::Fixed(m) => (*m, "model file".to_string()),
             TrackSource::Identified { base, stretches } => {
-                let overlap = |p: &TrackParams| p.end_m.min(end_m) - p.start_m.max(start_m);
-                let mid = 0.5 * (start_m + end_m);
-                let dist = |p: &TrackParams| (0.5 * (p.start_m + p.end_m) - mid).abs();
-                let best = stretches.iter().max_by(|a, b| {
-                    overlap(a)
-                        .partial_cmp(&overlap(b))
-                        .unwrap_or(std::cmp::Ordering::Equal)
-                        .then(dist(b).total_cmp(&dist(a)))
-                });
-                match best {
-                    Some(p) => {
-                        let how = if overlap(p) > 0.0 {
-                            "identified"
-                        } else {
-                            "identified (nearest stretch)"
-                        };
-                        (
-                            base.with_foundation(p.foundation_stiffness, p.foundation_damping),
-                            format!("{how} {:.1}-{:.1} m", p.start_m, p.end_m),
-                        )
-                    }
-                    None => (*base, "model file".to_string()),
+                let ov = |p: &TrackParams| overlap_m(p.start_m, p.end_m, start_m, end_m);
+                let best = stretches
+                    .iter()
+                    .filter(|p| p.trustworthy && ov(p) > 0.0)
+                    .max_by(|a, b| ov(a).total_cmp(&ov(b)));
+                if let Some(p) = best {
+                    return (
+                        base.with_foundation(p.foundation_stiffness, p.foundation_damping),
+                        format!("identified {:.1}-{:.1} m", p.start_m, p.end_m),
+                    );
                 }
+                let untrusted: Vec<String> = stretches
+                    .iter()
+                    .filter(|p| !p.trustworthy && ov(p) > 0.0)
+                    .map(|p| format!("{:.1}-{:.1} m", p.start_m, p.end_m))
+                    .collect();
+                let why = if untrusted.is_empty() {
+                    "model file (no identified stretch covers the section)".to_string()
+                } else {
+                    format!(
+                        "model file (identified {} not trustworthy)",
+                        untrusted.join(", ")
+                    )
+                };
+                (*base, why)
             }
         }
     }
@@ -738,4 +759,71 @@ pub fn max_band_error_db(a: &[BandLevel], b: &[BandLevel]) -> f64 {
                 .map(|y| (x.level_db - y.level_db).abs())
         })
         .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stretch(start_m: f64, end_m: f64, k_f: f64, trustworthy: bool) -> TrackParams {
+        TrackParams {
+            start_m,
+            end_m,
+            foundation_stiffness: k_f,
+            foundation_damping: 4.0e4,
+            trustworthy,
+        }
+    }
+
+    #[test]
+    fn identified_track_uses_only_trustworthy_overlapping_stretches() {
+        let base = Model::table1();
+        let track = TrackSource::Identified {
+            base,
+            stretches: vec![
+                stretch(0.0, 124.0, 9.0e7, true),
+                stretch(124.0, 248.0, 5.0e7, false),
+            ],
+        };
+        // Inside the trustworthy stretch: its values.
+        let (m, how) = track.model_for(62.0, 124.0);
+        assert!((m.track.k_f - 9.0e7).abs() < 1e-6, "{how}");
+        assert!((m.track.c_f - 4.0e4).abs() < 1e-9);
+        assert_eq!(how, "identified 0.0-124.0 m");
+        // Inside the untrustworthy one: the model file, saying why.
+        let (m, how) = track.model_for(124.0, 186.0);
+        assert!((m.track.k_f - base.track.k_f).abs() < 1e-6);
+        assert!(
+            how.contains("not trustworthy") && how.contains("124.0-248.0"),
+            "{how}"
+        );
+        // Beyond every stretch: the model file, not the nearest stretch.
+        let (m, how) = track.model_for(300.0, 362.0);
+        assert!((m.track.k_f - base.track.k_f).abs() < 1e-6);
+        assert!(how.contains("no identified stretch"), "{how}");
+        // Straddling both: the trustworthy one, although it overlaps less.
+        let (m, _) = track.model_for(100.0, 162.0);
+        assert!((m.track.k_f - 9.0e7).abs() < 1e-6);
+    }
+
+    #[test]
+    fn track_params_read_from_identify_json_ignore_other_fields() {
+        let p: TrackParams = serde_json_like();
+        assert!(p.trustworthy);
+        assert!((p.foundation_stiffness - 7.65e7).abs() < 1e-3);
+    }
+
+    /// A stretch as `railrough identify --json` prints it, without `trustworthy`.
+    fn serde_json_like() -> TrackParams {
+        use serde::de::value::{Error, MapDeserializer};
+        use serde::Deserialize;
+        let fields: Vec<(&str, f64)> = vec![
+            ("start_m", 0.0),
+            ("end_m", 124.0),
+            ("foundation_stiffness", 7.65e7),
+            ("foundation_damping", 3.77e4),
+            ("residual_rms_db", 1.2),
+        ];
+        TrackParams::deserialize(MapDeserializer::<_, Error>::new(fields.into_iter())).unwrap()
+    }
 }
