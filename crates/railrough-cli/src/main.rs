@@ -29,6 +29,9 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Commands {
+    /// Rail roughness spectra for consecutive sections of track from a recording (paper
+    /// Section 2.1): band levels against the ISO 3095:2013 limit, a roughness map and plots.
+    Derive(commands::derive::Args),
     /// The vehicle-track model: P2 resonance, static track stiffness and the
     /// roughness-to-acceleration transfer function |H(f)|.
     Model(commands::model::Args),
@@ -43,6 +46,7 @@ enum Commands {
 impl Commands {
     fn run(self, ctx: &Context) -> anyhow::Result<()> {
         match self {
+            Commands::Derive(args) => commands::derive::run(args, ctx),
             Commands::Model(args) => commands::model::run(args, ctx),
             Commands::Reproduce(args) => commands::reproduce::run(args, ctx),
             Commands::Simulate(args) => commands::simulate::run(args, ctx),

@@ -545,6 +545,249 @@ fn level_colour(v: f64, range: (f64, f64)) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
+/// Writes a line plot of a spectrum against wavelength to `path` (.svg or .png): every x is
+/// a wavelength in metres, drawn on a logarithmic axis that decreases to the right (long
+/// wavelengths on the left, as roughness spectra are drawn), with grid lines and labels at 1,
+/// 2 and 5 times powers of ten metres. `spec.log_x` is ignored; markers are wavelengths too.
+///
+/// # Errors
+/// As [`line_plot`], and a wavelength that is not positive.
+pub fn wavelength_plot(path: &Path, spec: &PlotSpec) -> anyhow::Result<()> {
+    // Plot u = -lg(wavelength) on a linear axis: increasing u is decreasing wavelength.
+    let to_u = |w: f64| -w.log10();
+    let mut u_spec = spec.clone();
+    u_spec.log_x = false;
+    for s in &mut u_spec.series {
+        for p in &mut s.points {
+            if p.0.is_finite() && p.1.is_finite() && p.0 <= 0.0 {
+                bail!(
+                    "series '{}' has wavelength {} m; wavelengths must be positive",
+                    s.name,
+                    p.0
+                );
+            }
+            p.0 = to_u(p.0);
+        }
+    }
+    u_spec.markers.retain(|m| m.x.is_finite() && m.x > 0.0);
+    for m in &mut u_spec.markers {
+        m.x = to_u(m.x);
+    }
+    let (x_range, y_range) = data_ranges(&u_spec)?;
+    // A little room on both sides so the end points are not on the frame.
+    let pad = 0.03 * (x_range.1 - x_range.0);
+    let x_range = (x_range.0 - pad, x_range.1 + pad);
+    render(
+        path,
+        |root| draw_wavelength_plot(root, &u_spec, x_range, y_range),
+        |root| draw_wavelength_plot(root, &u_spec, x_range, y_range),
+    )
+}
+
+/// Wavelengths (m) of the grid lines inside u = -lg(wavelength) in `u_range`: 1, 2 and 5
+/// times powers of ten, each with whether it is a power of ten.
+fn wavelength_ticks(u_range: (f64, f64)) -> Vec<(f64, bool)> {
+    let longest = 10f64.powf(-u_range.0);
+    let shortest = 10f64.powf(-u_range.1);
+    let mut ticks = Vec::new();
+    let first = shortest.log10().floor() as i32;
+    let last = longest.log10().ceil() as i32;
+    for d in first..=last {
+        for (m, decade) in [(1.0, true), (2.0, false), (5.0, false)] {
+            let w = m * 10f64.powi(d);
+            if w >= shortest * (1.0 - 1e-9) && w <= longest * (1.0 + 1e-9) {
+                ticks.push((w, decade));
+            }
+        }
+    }
+    ticks.sort_by(|a, b| b.0.total_cmp(&a.0));
+    ticks
+}
+
+fn draw_wavelength_plot<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    spec: &PlotSpec,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> anyhow::Result<()> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(&spec.title, font(26))
+        .margin(20)
+        .x_label_area_size(56)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(err)?;
+    // The x labels are drawn by hand at the wavelength ticks: the mesh's own ticks would be
+    // round values of lg(wavelength), not round wavelengths.
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(0)
+        .x_desc(&spec.x_label)
+        .y_desc(&spec.y_label)
+        .y_label_formatter(&tick_label)
+        .label_style(font(16))
+        .axis_desc_style(font(19))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .draw()
+        .map_err(err)?;
+    let label_style = font(16)
+        .into_text_style(&root)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for (w, decade) in wavelength_ticks(x) {
+        let u = -w.log10();
+        let grid = if decade {
+            RGBColor(200, 200, 200)
+        } else {
+            RGBColor(230, 230, 230)
+        };
+        chart
+            .draw_series(LineSeries::new([(u, y.0), (u, y.1)], grid.stroke_width(1)))
+            .map_err(err)?;
+        let (px, py) = chart.backend_coord(&(u, y.0));
+        root.draw(&PathElement::new(
+            vec![(px, py), (px, py + 5)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(err)?;
+        root.draw(&Text::new(
+            tick_label(&w),
+            (px, py + 8),
+            label_style.clone(),
+        ))
+        .map_err(err)?;
+    }
+
+    let mut legend = false;
+    for s in &spec.series {
+        let c = colour(s.colour);
+        let pts = s
+            .points
+            .iter()
+            .copied()
+            .filter(|(a, b)| a.is_finite() && b.is_finite());
+        let stroke = c.stroke_width(2);
+        let anno = match s.style {
+            LineStyle::Solid => chart
+                .draw_series(LineSeries::new(pts, stroke))
+                .map_err(err)?,
+            LineStyle::Dashed => chart
+                .draw_series(DashedLineSeries::new(pts, 8, 5, stroke))
+                .map_err(err)?,
+            LineStyle::Markers => chart
+                .draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))
+                .map_err(err)?,
+        };
+        if !s.name.is_empty() {
+            legend = true;
+            let anno = anno.label(s.name.clone());
+            let line = c.stroke_width(2);
+            match s.style {
+                LineStyle::Solid => {
+                    anno.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line))
+                }
+                LineStyle::Dashed => anno.legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (8, 0)], line)
+                        + PathElement::new(vec![(13, 0), (20, 0)], line)
+                }),
+                LineStyle::Markers => {
+                    anno.legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()))
+                }
+            };
+        }
+    }
+    let marker_colour = RGBColor(120, 120, 120);
+    for m in &spec.markers {
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(m.x, y.0), (m.x, y.1)],
+                6,
+                4,
+                marker_colour.stroke_width(1),
+            ))
+            .map_err(err)?;
+        let label = EmptyElement::at((m.x, y.1))
+            + Text::new(
+                m.label.clone(),
+                (6, 8),
+                font(16).color(&RGBColor(60, 60, 60)),
+            );
+        chart.draw_series(std::iter::once(label)).map_err(err)?;
+    }
+    if legend {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(font(16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod wavelength_plot_tests {
+    use super::*;
+
+    #[test]
+    fn wavelength_ticks_are_round_and_long_first() {
+        // 1 m to 4 mm: u from 0 to 2.4.
+        let t = wavelength_ticks((0.0, -(0.004f64).log10()));
+        let w: Vec<f64> = t.iter().map(|x| x.0).collect();
+        let want = [1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01, 0.005];
+        assert_eq!(w.len(), want.len(), "{w:?}");
+        for (a, b) in w.iter().zip(want) {
+            // Powers of ten times 1, 2, 5 in f64: 1e-12 relative is rounding.
+            assert!((a / b - 1.0).abs() < 1e-12, "{w:?}");
+        }
+        assert!(t[0].1 && !t[1].1);
+    }
+
+    #[test]
+    fn wavelength_plot_writes_svg_and_png_and_rejects_zero() {
+        let spec = PlotSpec {
+            title: "spectrum".into(),
+            x_label: "Wavelength (m)".into(),
+            y_label: "Roughness level (dB re 1 \u{b5}m)".into(),
+            log_x: true,
+            series: vec![Series {
+                name: "level".into(),
+                points: vec![(1.0, 10.0), (0.1, 0.0), (0.01, -8.0)],
+                style: LineStyle::Solid,
+                colour: 0,
+            }],
+            markers: vec![],
+        };
+        let dir = std::env::temp_dir();
+        let svg = dir.join(format!("railrough-wl-{}.svg", std::process::id()));
+        wavelength_plot(&svg, &spec).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains("Wavelength (m)"), "{text}");
+        // Tick labels at round wavelengths, long ones first (left to right); 0.2, 0.05 and
+        // 0.02 are labelled too.
+        let labels: Vec<&str> = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| ["1", "0.5", "0.1", "0.01"].contains(l))
+            .collect();
+        assert_eq!(labels, ["1", "0.5", "0.1", "0.01"], "{text}");
+        let png = svg.with_extension("png");
+        wavelength_plot(&png, &spec).unwrap();
+        assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+        let mut bad = spec.clone();
+        bad.series[0].points.push((0.0, 1.0));
+        assert!(wavelength_plot(&svg, &bad).is_err());
+        let _ = std::fs::remove_file(svg);
+        let _ = std::fs::remove_file(png);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

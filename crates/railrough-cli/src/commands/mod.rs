@@ -4,6 +4,7 @@
 //! Each command module exposes `Args` (clap `Args` derive; every option's help states its
 //! unit) and `pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()>`.
 
+pub mod derive;
 pub mod model;
 pub mod recording;
 pub mod reproduce;
