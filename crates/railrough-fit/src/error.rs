@@ -45,6 +45,13 @@ pub enum FitError {
     #[error("vehicle speed is {speed_mps} m/s; it must be finite and > 0")]
     InvalidSpeed { speed_mps: f64 },
 
+    /// A line correlation is not a number in (-1, 1).
+    #[error(
+        "line correlation at lag {lag} is {value}; correlations must be finite and strictly \
+         between -1 and 1"
+    )]
+    InvalidLineCorrelation { lag: usize, value: f64 },
+
     /// The number of averaged periodograms is zero.
     #[error("n_averages is 0; a Welch spectrum averages at least one periodogram")]
     NoAverages,

@@ -3,7 +3,8 @@
 use crate::cano::{cano_estimate, CanoEstimate};
 use crate::error::FitError;
 use crate::peak::{detect_peak, p2_frequency_hz, PeakDetection};
-use crate::problem::{LogSpectrumFit, MAX_ROUGHNESS_ORDER};
+use crate::problem::LogSpectrumFit;
+use crate::roughness::{BandTerm, RoughnessBasis, MAX_ROUGHNESS_ORDER};
 use crate::spectrum::AbaSpectrum;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;
@@ -41,8 +42,8 @@ pub enum FitWindow {
 impl Default for FitWindow {
     fn default() -> Self {
         FitWindow::AroundPeak {
-            lower: 1.0 / 3.0,
-            upper: 3.0,
+            lower: 0.7,
+            upper: 4.0,
         }
     }
 }
@@ -50,17 +51,33 @@ impl Default for FitWindow {
 /// Settings of [`identify`]. Factors are relative to the model file's foundation values
 /// (stiffness k'_f in N/m^2, damping c'_f in N s/m^2), which are the starting point.
 ///
-/// The defaults were chosen on analytic spectra of three tracks with chi-square noise of 60
-/// degrees of freedom (30 averages, 2.5 Hz lines; see the crate's tests):
-/// - window 1/3 to 3 times the detected peak (1.6 octaves each side): stiffness scatter 2.0 %
-///   and damping scatter 6.7 % for Table 1 (against 2.2 % and 12 % for 0.5 to 2 times), and
-///   9 % against 24 % in stiffness for a heavily damped soft track. Wider windows (4 or 5
-///   times) scatter less but reach the anti-resonance; with a 20 % wrong wheel mass they
-///   then pull the fitted P2 to 60.2 Hz instead of 62.2 Hz (true 61.85 Hz), undoing the
-///   compensation the fit should provide.
-/// - roughness order 1: exact for a power-law roughness such as the ISO 3095 limit near P2;
-///   order 2 also absorbs curvature but doubles the stiffness scatter on the soft track
-///   (18 % against 9 %) and the damping scatter on Table 1 (12 % against 6.7 %).
+/// The defaults were chosen on simulated recordings (the moving-element simulator over
+/// ISO 3095 limit roughness synthesised band by band, 30 x 8 m Welch spectra at 20 m/s;
+/// railrough-derive's `tests/identify_e2e.rs`) and on analytic spectra with chi-square
+/// noise (this crate's tests):
+/// - window 0.7 to 4 times the detected peak. Below P2, |H| is close to w^2 times a constant
+///   and says little about the foundation, so a short stretch there is enough to pin the
+///   roughness trend; above P2 the rail's receptance (and its cut-on anti-resonance near
+///   sqrt(k'_f/m'_r)) carries the information. A window reaching far below the peak forces
+///   the roughness model to hold over more octaves: the extended ISO limit bends at 0.5 m
+///   (flat band levels above, 2 dB per band below), and with the previous default of 1/3 to
+///   3 times the peak that bend biased Table 1 by -4 % in stiffness and -40 % in damping
+///   (means over 6 seeds).
+///   With 0.7 to 4: Table 1 over 16 simulated seeds, stiffness within 3.8 % and damping
+///   within 14 % (standard deviations 1.8 % and 6.3 %); the slab track within 1.9 % and 16 %.
+///   An upper edge of 3 to 3.5 times the peak does better with a 20 % wrong wheel mass
+///   (fitted P2 within 0.5 Hz instead of 1.5 Hz) but scatters up to 6-9 % in stiffness.
+/// - roughness order 1 (a power law, as the ISO limit is between 0.4 m and 3 cm) with the
+///   band-step term ([`BandTerm::Steps`]): a roughness specified or synthesised as band
+///   levels is flat within each band, and the step term removes the bias this causes (a
+///   0.7 dB rms residual and +5 % damping on Table 1 without it) at no measurable cost in
+///   scatter. Order 2 handles curved spectra but doubles the stiffness scatter (Table 1
+///   worst seed 13 % against 3.8 %); free band offsets ([`BandTerm::Offsets`]) are unbiased
+///   but scatter by up to 10 % in stiffness and 90 % in damping.
+/// - heavy damping flagged above a P2 damping ratio of 0.2: on the ISO-limit roughness, a
+///   soft track whose P2 falls where the roughness spectrum bends is off by 29 % in
+///   stiffness at a ratio of 0.21 (and 57 % at 0.39), while the resonance is still
+///   well-defined in the fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct IdentifySettings {
@@ -69,6 +86,9 @@ pub struct IdentifySettings {
     /// Order of the roughness polynomial in ln f, 0 to 3. Order 0 is the paper's plain scale
     /// factor, which is biased when the roughness spectrum slopes near P2.
     pub roughness_order: usize,
+    /// How the one-third-octave band structure of the roughness enters (see
+    /// [`crate::roughness`]).
+    pub roughness_bands: BandTerm,
     /// Peak search range as multiples of the model's P2 frequency.
     pub peak_search: (f64, f64),
     /// Width of the Hann smoothing kernel for peak detection, octaves.
@@ -97,6 +117,7 @@ impl Default for IdentifySettings {
         IdentifySettings {
             window: FitWindow::default(),
             roughness_order: 1,
+            roughness_bands: BandTerm::Steps,
             peak_search: (0.4, 2.5),
             smoothing_octaves: 1.0 / 6.0,
             min_peak_prominence_db: 1.0,
@@ -104,7 +125,7 @@ impl Default for IdentifySettings {
             damping_bounds: (0.1, 10.0),
             stiffness_grid: vec![0.5, 0.63, 0.79, 1.0, 1.26, 1.59, 2.0],
             damping_grid: vec![0.5, 1.0, 2.0],
-            heavy_damping_ratio: 0.25,
+            heavy_damping_ratio: 0.2,
             misfit_factor: 2.0,
             patience: 100,
         }
@@ -253,18 +274,24 @@ pub struct Identification {
     pub foundation_stiffness: f64,
     /// Identified foundation damping per length c'_f, N s/m^2.
     pub foundation_damping: f64,
-    /// Standard error of k'_f, N/m^2, from sigma^2 (J^T J)^-1 in log parameters (first-order
-    /// delta method). It assumes independent lines; Hann-windowed lines are correlated with
-    /// their neighbours, which makes it optimistic by up to about 1.4x.
+    /// Standard error of k'_f, N/m^2: the Jacobian sandwich sigma^2 (J^T J)^-1 J^T R J
+    /// (J^T J)^-1 in log parameters (first-order delta method), with R the lines'
+    /// correlation from [`AbaSpectrum::line_correlation`] (Hann-windowed lines share power
+    /// with their neighbours; ignoring it understates the error by about 1.4x) and sigma^2
+    /// from the residuals. It covers the scatter of the spectrum, not a roughness spectrum
+    /// that the roughness model cannot follow.
     pub stiffness_std_error: f64,
-    /// Standard error of c'_f, N s/m^2 (same caveat).
+    /// Standard error of c'_f, N s/m^2 (as for the stiffness).
     pub damping_std_error: f64,
     /// Correlation between the ln k'_f and ln c'_f estimates.
     pub stiffness_damping_correlation: f64,
     /// Roughness polynomial p_0..p_n: ln S_delta,f(f) = sum_j p_j [ln(f/f_ref)]^j, where
     /// S_delta,f(f) = S_delta(kappa = f/v)/v is the roughness PSD per Hz, m^2/Hz. p_0 is
-    /// corrected for the mean of the log periodogram average (psi(n) - ln n).
+    /// corrected for the mean of the log periodogram average (psi(n) - ln n). With band
+    /// offsets, one coefficient per band of [`Identification::roughness`] follows.
     pub roughness_coefficients: Vec<f64>,
+    /// The roughness model the coefficients belong to.
+    pub roughness: RoughnessBasis,
     /// Reference frequency f_ref of the roughness polynomial, Hz (geometric centre of the
     /// fit window).
     pub roughness_reference_hz: f64,
@@ -330,11 +357,8 @@ impl Identification {
     /// The fitted smooth roughness PSD per Hz at frequency `f_hz` (Hz), m^2/Hz. Meaningful
     /// inside the fit window only.
     pub fn roughness_psd_per_hz(&self, f_hz: f64) -> f64 {
-        let x = (f_hz / self.roughness_reference_hz).ln();
-        self.roughness_coefficients
-            .iter()
-            .rev()
-            .fold(0.0, |acc, &p| acc * x + p)
+        self.roughness
+            .evaluate(&self.roughness_coefficients, f_hz)
             .exp()
     }
 
@@ -491,7 +515,15 @@ pub fn identify(
     }
     let fit_window_hz = (freq[0], freq[freq.len() - 1]);
     let reference_hz = (fit_window_hz.0 * fit_window_hz.1).sqrt();
-    let fit = LogSpectrumFit::new(model, &freq, &psd, settings.roughness_order, reference_hz)?;
+    let basis = RoughnessBasis::with_bands(
+        settings.roughness_order,
+        reference_hz,
+        fit_window_hz,
+        spectrum.speed_mps,
+        line_spacing_hz(&freq),
+        settings.roughness_bands,
+    )?;
+    let fit = LogSpectrumFit::with_basis(model, &freq, &psd, basis)?;
 
     let k0 = model.track.k_f;
     let c0 = model.track.c_f;
@@ -567,13 +599,7 @@ pub fn identify(
     let (r, j) = fit.residuals_and_jacobian(theta);
     let m = fit.len();
     let ssr = r.norm_squared();
-    let n_params = free.iter().filter(|&&f| f).count() + fit.n_roughness();
-    let sigma2 = ssr / (m - n_params) as f64;
-    let jtj = j.transpose() * &j;
-    let cov = jtj
-        .try_inverse()
-        .map(|inv| inv * sigma2)
-        .unwrap_or_else(|| DMatrix::from_element(2, 2, f64::INFINITY));
+    let cov = covariance(&fit, &j, ssr, free, |lag| spectrum.correlation_at(lag));
     let k = theta[0].exp();
     let c = theta[1].exp();
     let mut roughness_coefficients = fit.roughness_coefficients(theta);
@@ -645,6 +671,7 @@ pub fn identify(
         damping_std_error: c * cov[(1, 1)].sqrt(),
         stiffness_damping_correlation: cov[(0, 1)] / (cov[(0, 0)] * cov[(1, 1)]).sqrt(),
         roughness_coefficients,
+        roughness: fit.basis().clone(),
         roughness_reference_hz: reference_hz,
         speed_mps: spectrum.speed_mps,
         residual_rms_db,
@@ -669,6 +696,66 @@ pub fn identify(
         warnings,
         cano: peak.frequency_hz.map(|f| cano_estimate(model, f)),
     })
+}
+
+/// Covariance of (ln k'_f, ln c'_f) from the projected Jacobian `j` (m x 2) and the residual
+/// sum of squares `ssr`, for line-to-line correlation `rho(lag)` of the log-PSD scatter.
+///
+/// The sandwich sigma^2 (J^T J)^-1 (J^T R J) (J^T J)^-1, with R the lines' correlation
+/// matrix, is the covariance of the least-squares estimate under correlated scatter; it is
+/// sigma^2 (J^T J)^-1 for independent lines. sigma^2 is estimated without bias from the
+/// residuals: E[ssr] = sigma^2 tr((I - H) R), with H the projection onto the roughness
+/// directions Q and the free Jacobian columns (m - rank - free parameters when R = I).
+fn covariance(
+    fit: &LogSpectrumFit,
+    j: &DMatrix<f64>,
+    ssr: f64,
+    free: [bool; 2],
+    rho: impl Fn(usize) -> f64,
+) -> DMatrix<f64> {
+    let m = j.nrows();
+    let max_lag = (1..m)
+        .take_while(|&lag| rho(lag) != 0.0)
+        .last()
+        .unwrap_or(0);
+    let r_times = |a: &DMatrix<f64>| {
+        DMatrix::from_fn(m, a.ncols(), |i, c| {
+            let lo = i.saturating_sub(max_lag);
+            let hi = (i + max_lag).min(m - 1);
+            (lo..=hi).map(|k| rho(i.abs_diff(k)) * a[(k, c)]).sum()
+        })
+    };
+    let inf = || DMatrix::from_element(2, 2, f64::INFINITY);
+    let trace_r = m as f64;
+    let q = fit.roughness_directions();
+    let trace_qrq = (q.transpose() * r_times(q)).trace();
+    let cols: Vec<usize> = (0..2).filter(|&p| free[p]).collect();
+    let trace_jrj = if cols.is_empty() {
+        0.0
+    } else {
+        let jf = j.select_columns(cols.iter());
+        match (jf.transpose() * &jf).try_inverse() {
+            Some(inv) => (inv * (jf.transpose() * r_times(&jf))).trace(),
+            None => return inf(),
+        }
+    };
+    let dof = trace_r - trace_qrq - trace_jrj;
+    if dof <= 0.0 {
+        return inf();
+    }
+    let sigma2 = ssr / dof;
+    match (j.transpose() * j).try_inverse() {
+        Some(inv) => &inv * (j.transpose() * r_times(j)) * &inv * sigma2,
+        None => inf(),
+    }
+}
+
+/// Median spacing of consecutive lines, Hz (the spacing of a Welch spectrum; the median
+/// ignores a missing line).
+fn line_spacing_hz(freq: &[f64]) -> f64 {
+    let mut d: Vec<f64> = freq.windows(2).map(|w| w[1] - w[0]).collect();
+    d.sort_by(f64::total_cmp);
+    d[d.len() / 2]
 }
 
 /// Single-mass damping ratio of P2: Im K_c(w) / (2 K_c(0)), K_c = 1/(H_r + 1/k_H), at

@@ -9,12 +9,14 @@
 //! where the polynomial is the smooth roughness spectrum seen in frequency
 //! (S_aa = |H|^2 S_delta(f/v)/v). Order 0 is the paper's scale factor; order 1 follows the
 //! sloping roughness of real track (the ISO 3095 limit rises about 2 dB per third-octave
-//! band with wavelength near P2), which a plain scale turns into a stiffness bias.
+//! band with wavelength near P2), which a plain scale turns into a stiffness bias. By
+//! default one more term follows the 3 dB steps of a roughness given as band levels
+//! ([`roughness`]).
 //!
 //! - [`identify`]: the whole procedure for one spectrum, with [`IdentifySettings`], returning
 //!   an [`Identification`] report (values, standard errors, window, flags, baseline).
-//! - [`LogSpectrumFit`]: the least-squares problem itself, with the roughness polynomial
-//!   projected out (variable projection).
+//! - [`LogSpectrumFit`]: the least-squares problem itself, with the roughness terms
+//!   projected out (variable projection); [`RoughnessBasis`]: the roughness model.
 //! - [`log_magnitude_sensitivity`]: ln|H| and its analytic derivatives.
 //! - [`p2_frequency_hz`], [`acceleration_peak_hz`], [`detect_peak`]: the P2 peak of a model
 //!   and of a measured spectrum.
@@ -34,7 +36,13 @@
 //!     .iter()
 //!     .map(|&f| truth.transfer_function(std::f64::consts::TAU * f).norm_sqr() * 1e-9 * f.powi(-3))
 //!     .collect();
-//! let spectrum = AbaSpectrum { freq_hz, psd, speed_mps: 20.0, n_averages: 30 };
+//! let spectrum = AbaSpectrum {
+//!     freq_hz,
+//!     psd,
+//!     speed_mps: 20.0,
+//!     n_averages: 30,
+//!     line_correlation: vec![],
+//! };
 //!
 //! // Start 30 % off in stiffness and damping.
 //! let start = truth.with_foundation(1.3 * 77.0e6, 0.7 * 32.8e3);
@@ -55,6 +63,7 @@ pub mod error;
 pub mod identification;
 pub mod peak;
 pub mod problem;
+pub mod roughness;
 pub mod sensitivity;
 pub mod spectrum;
 
@@ -64,6 +73,7 @@ pub use identification::{
     damping_ratio, identify, FitFlags, FitWindow, Identification, IdentifySettings,
 };
 pub use peak::{acceleration_peak_hz, detect_peak, p2_frequency_hz, PeakDetection};
-pub use problem::{LogSpectrumFit, MAX_ROUGHNESS_ORDER};
+pub use problem::LogSpectrumFit;
+pub use roughness::{hann_power_cdf, BandTerm, RoughnessBasis, MAX_ROUGHNESS_ORDER};
 pub use sensitivity::{log_magnitude_sensitivity, LogMagnitude};
-pub use spectrum::AbaSpectrum;
+pub use spectrum::{AbaSpectrum, HANN_LINE_CORRELATION};

@@ -4,11 +4,14 @@
 //!
 //! r_i = ln S_aa(f_i) - [2 ln|H(2 pi f_i; k'_f, c'_f)| + sum_j p_j x_i^j],  x_i = ln(f_i/f_ref).
 //!
-//! The roughness polynomial enters linearly through a basis A (x_i^j) that does not depend on
-//! the foundation parameters theta = (ln k'_f, ln c'_f). Variable projection therefore is
+//! The roughness term (a polynomial in x_i, optionally with band offsets; see
+//! [`crate::roughness`]) enters linearly through a basis A that does not depend on the
+//! foundation parameters theta = (ln k'_f, ln c'_f). Variable projection therefore is
 //! exact and cheap: for given theta the best p is the linear least-squares solution, the
 //! residual becomes r(theta) = P (y - g(theta)) with the fixed projector P = I - Q Q^T onto
-//! the complement of A's columns (A = QR), and its Jacobian is exactly -P dg/dtheta (no
+//! the complement of A's columns (Q an orthonormal basis of A's column space from its SVD,
+//! so that a band offset carried by no line cannot make the projection singular), and its
+//! Jacobian is exactly -P dg/dtheta (no
 //! Kaufman approximation is needed because dA/dtheta = 0). The reduced problem has two
 //! parameters whatever the roughness order, needs no starting values for p, and has the same
 //! minimiser as the joint problem. Its Gauss-Newton covariance for theta equals the theta
@@ -16,14 +19,16 @@
 //! matrix is G^T P G), so the standard errors are those of the joint fit.
 
 use crate::error::FitError;
+use crate::roughness::{RoughnessBasis, MAX_ROUGHNESS_ORDER};
 use crate::sensitivity::log_magnitude_with_wheel;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use railrough_dynamics::{wheel_receptance, Model};
 use std::f64::consts::TAU;
 
-/// Highest supported order of the roughness polynomial in ln f.
-pub const MAX_ROUGHNESS_ORDER: usize = 3;
+/// Singular values of the roughness basis below this fraction of the largest are treated
+/// as zero (a direction the lines in the window do not resolve).
+const RANK_TOLERANCE: f64 = 1e-9;
 
 /// The fit of 2 ln|H| plus a polynomial in ln f to a log spectrum over a set of lines.
 #[derive(Debug, Clone)]
@@ -32,9 +37,11 @@ pub struct LogSpectrumFit {
     omega: Vec<f64>,
     wheel: Vec<Complex64>,
     ln_psd: DVector<f64>,
+    /// Orthonormal basis of the roughness basis' column space (m x rank).
     q: DMatrix<f64>,
-    r: DMatrix<f64>,
-    reference_hz: f64,
+    /// Pseudo-inverse of the roughness basis (n_coefficients x m).
+    pinv: DMatrix<f64>,
+    basis: RoughnessBasis,
 }
 
 impl LogSpectrumFit {
@@ -54,6 +61,25 @@ impl LogSpectrumFit {
                 max: MAX_ROUGHNESS_ORDER,
             });
         }
+        let basis = RoughnessBasis::polynomial(roughness_order, reference_hz)?;
+        Self::with_basis(model, freq_hz, psd, basis)
+    }
+
+    /// Sets up the fit over the lines `freq_hz` (Hz, > 0) with PSD values `psd` (> 0,
+    /// (m/s^2)^2/Hz) and the roughness model `basis`; every model parameter except the
+    /// foundation is taken from `model`.
+    pub fn with_basis(
+        model: &Model,
+        freq_hz: &[f64],
+        psd: &[f64],
+        basis: RoughnessBasis,
+    ) -> Result<Self, FitError> {
+        if basis.order > MAX_ROUGHNESS_ORDER {
+            return Err(FitError::RoughnessOrderTooHigh {
+                order: basis.order,
+                max: MAX_ROUGHNESS_ORDER,
+            });
+        }
         if freq_hz.len() != psd.len() {
             return Err(FitError::LengthMismatch {
                 freq: freq_hz.len(),
@@ -68,21 +94,32 @@ impl LogSpectrumFit {
                 });
             }
         }
-        let n_linear = roughness_order + 1;
-        let needed = n_linear + 3;
-        if freq_hz.len() < needed {
+        let m = freq_hz.len();
+        let a = basis.matrix(freq_hz);
+        let svd = a.clone().svd(true, true);
+        let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+            unreachable!("SVD was asked for both singular vector sets")
+        };
+        let s_max = svd.singular_values.max();
+        let keep: Vec<usize> = (0..svd.singular_values.len())
+            .filter(|&k| svd.singular_values[k] > RANK_TOLERANCE * s_max)
+            .collect();
+        // Two foundation parameters plus one degree of freedom for the residual scatter.
+        let needed = keep.len() + 3;
+        if m < needed {
             return Err(FitError::TooFewBins {
                 low_hz: freq_hz.first().copied().unwrap_or(f64::NAN),
                 high_hz: freq_hz.last().copied().unwrap_or(f64::NAN),
-                bins: freq_hz.len(),
+                bins: m,
                 needed,
             });
         }
-        let m = freq_hz.len();
-        let basis = DMatrix::from_fn(m, n_linear, |i, j| {
-            (freq_hz[i] / reference_hz).ln().powi(j as i32)
-        });
-        let qr = basis.qr();
+        let q = u.select_columns(keep.iter());
+        let inv_s = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+            keep.len(),
+            keep.iter().map(|&k| 1.0 / svd.singular_values[k]),
+        ));
+        let pinv = v_t.select_rows(keep.iter()).transpose() * inv_s * q.transpose();
         let omega: Vec<f64> = freq_hz.iter().map(|&f| TAU * f).collect();
         Ok(LogSpectrumFit {
             model: *model,
@@ -92,9 +129,9 @@ impl LogSpectrumFit {
                 .collect(),
             omega,
             ln_psd: DVector::from_iterator(m, psd.iter().map(|p| p.ln())),
-            q: qr.q(),
-            r: qr.r(),
-            reference_hz,
+            q,
+            pinv,
+            basis,
         })
     }
 
@@ -108,14 +145,25 @@ impl LogSpectrumFit {
         self.omega.is_empty()
     }
 
-    /// Number of roughness coefficients (order + 1).
+    /// Number of independent roughness directions the lines resolve (the rank of the
+    /// roughness basis on them; order + 1 for a polynomial).
     pub fn n_roughness(&self) -> usize {
         self.q.ncols()
     }
 
     /// Reference frequency f_ref of the roughness polynomial, Hz.
     pub fn reference_hz(&self) -> f64 {
-        self.reference_hz
+        self.basis.reference_hz
+    }
+
+    /// Orthonormal basis (m x rank) of the roughness directions that the projection removes.
+    pub fn roughness_directions(&self) -> &DMatrix<f64> {
+        &self.q
+    }
+
+    /// The roughness model.
+    pub fn basis(&self) -> &RoughnessBasis {
+        &self.basis
     }
 
     /// ln S_aa - 2 ln|H| at each line, and d(2 ln|H|)/d theta (m x 2), at
@@ -157,13 +205,10 @@ impl LogSpectrumFit {
         0.5 * self.residuals(theta).norm_squared()
     }
 
-    /// Best roughness coefficients p_0..p_n at theta (ln S_aa units, nepers, per power of
-    /// ln(f/f_ref)), from R p = Q^T (y - g).
+    /// Best roughness coefficients at theta (nepers): p_0..p_n per power of ln(f/f_ref),
+    /// then one offset per band of the basis; the minimum-norm least-squares solution
+    /// (pseudo-inverse), so a band the lines do not resolve gets 0.
     pub fn roughness_coefficients(&self, theta: [f64; 2]) -> Vec<f64> {
-        let rhs = self.q.transpose() * self.terms(theta).0;
-        self.r
-            .solve_upper_triangular(&rhs)
-            .map(|p| p.iter().copied().collect())
-            .unwrap_or_else(|| vec![f64::NAN; self.n_roughness()])
+        (&self.pinv * self.terms(theta).0).iter().copied().collect()
     }
 }

@@ -19,7 +19,22 @@ pub struct AbaSpectrum {
     /// Number of periodograms averaged into `psd`; the variance of ln(psd) per line is about
     /// 1/n_averages (exactly the trigamma function psi'(n) for independent segments).
     pub n_averages: usize,
+    /// Correlation of the scatter of ln(psd) between a line and its k-th neighbour, for
+    /// k = 1, 2, ...; empty for independent lines. A windowed periodogram's neighbouring lines
+    /// share power: for Hann segments on their own DFT lines it is [`HANN_LINE_CORRELATION`].
+    /// The standard errors of [`crate::identify`] account for it.
+    #[serde(default)]
+    pub line_correlation: Vec<f64>,
 }
+
+/// Correlation of neighbouring lines of a Hann-windowed periodogram (and of a Welch average
+/// of them), at lags 1 and 2; zero beyond.
+///
+/// A Hann-windowed DFT is X_k = Y_k/2 - (Y_(k-1) + Y_(k+1))/4 in terms of the rectangular
+/// DFT Y, whose lines are independent for a smooth spectrum. So the coefficients at lags 1
+/// and 2 correlate by -(1/4)/(3/8) = -2/3 and (1/16)/(3/8) = 1/6, and the periodogram
+/// ordinates |X_k|^2 (complex Gaussian) by the squares: 4/9 and 1/36.
+pub const HANN_LINE_CORRELATION: [f64; 2] = [4.0 / 9.0, 1.0 / 36.0];
 
 impl AbaSpectrum {
     /// Checks lengths, finiteness, ordering, signs, speed and averages.
@@ -71,6 +86,14 @@ impl AbaSpectrum {
         if self.n_averages == 0 {
             return Err(FitError::NoAverages);
         }
+        for (index, &value) in self.line_correlation.iter().enumerate() {
+            if !(value.is_finite() && value.abs() < 1.0) {
+                return Err(FitError::InvalidLineCorrelation {
+                    lag: index + 1,
+                    value,
+                });
+            }
+        }
         Ok(())
     }
 
@@ -79,6 +102,15 @@ impl AbaSpectrum {
     /// 2 n_averages degrees of freedom, divided by its mean).
     pub fn log_psd_std(&self) -> f64 {
         trigamma(self.n_averages as f64).sqrt()
+    }
+
+    /// Correlation of the log-PSD scatter of two lines `lag` apart (1 at lag 0).
+    pub fn correlation_at(&self, lag: usize) -> f64 {
+        if lag == 0 {
+            1.0
+        } else {
+            self.line_correlation.get(lag - 1).copied().unwrap_or(0.0)
+        }
     }
 
     /// Mean of ln(psd / true PSD) for the same chi-square model, nepers: psi(n) - ln n, about

@@ -13,6 +13,7 @@ fn flat_spectrum() -> AbaSpectrum {
         psd,
         speed_mps: SPEED_MPS,
         n_averages: N_AVERAGES,
+        line_correlation: vec![],
     }
 }
 
@@ -27,13 +28,16 @@ fn flat_spectrum_raises_no_clear_peak_and_at_bound() {
         assert!(id.flags.no_clear_peak, "order {order}: {:?}", id.flags);
         assert!(id.warnings.iter().any(|w| w.starts_with("no clear peak")));
         assert!(id.detected_peak_hz.is_none() && id.cano.is_none());
-        // Without a resonance to match, the fit pushes a parameter to its limit (measured for
-        // orders 1-3: the stiffness runs to its lower bound, 0.2 x the start, which moves P2
-        // below the window, with the damping ratio at 0.33-0.97).
+        // Without a resonance to match, the fit has nothing to hold on to. Measured with the
+        // default window (0.7 to 4 times the model's P2, 45-245 Hz): order 0 stops inside the
+        // bounds (k'_f 0.83 x the model's, 1.3 dB rms residual) and raises no other flag;
+        // orders 1-3 run the stiffness to its lower bound (0.2 x), which moves P2 below the
+        // window, with a damping ratio of 0.29-0.49.
+        assert!(!id.trustworthy);
+        // The window falls back to the model's P2 (61.85 Hz) x 0.7..4: 43.3-247.4 Hz, on
+        // 2.5 Hz lines 45-245 Hz.
+        assert!(id.fit_window_hz.0 > 43.0 && id.fit_window_hz.1 < 248.0);
         if order == 0 {
-            // A plain scale cannot flatten |H|^2 ~ w^4 and stops inside the bounds (measured
-            // k'_f 0.31 x start) with a 2.8 dB residual, flagged as a poor fit instead.
-            assert!(id.flags.poor_fit, "{:?}", id.warnings);
             continue;
         }
         assert!(
@@ -41,10 +45,7 @@ fn flat_spectrum_raises_no_clear_peak_and_at_bound() {
             "order {order}: {:?} {:?}",
             id.flags, id.warnings
         );
-        assert!(!id.trustworthy);
         assert!(id.warnings.iter().any(|w| w.starts_with("at a bound")));
-        // The window falls back to the model's P2 (61.85 Hz) x 1/3..3.
-        assert!(id.fit_window_hz.0 > 20.0 && id.fit_window_hz.1 < 186.0);
     }
 }
 

@@ -54,9 +54,10 @@ fn rms(v: &[f64]) -> f64 {
 
 #[test]
 fn table1_and_slab_stiffness_within_five_percent() {
-    // Measured over 50 seeds (default settings): Table 1 stiffness sd 2.0 % (worst 4.9 %),
-    // damping sd 6.7 % (worst 15 %); slab stiffness sd 0.9 % (worst 2.3 %), damping sd 7.9 %
-    // (worst 18 %). The criteria are 5 % in stiffness and 25 % in damping per seed.
+    // Measured over 50 seeds (default settings): Table 1 stiffness rms 1.2 % (worst 3.8 %),
+    // damping rms 6.9 % (worst 18 %); slab stiffness rms 0.7 % (worst 1.6 %), damping rms
+    // 5.6 % (worst 16 %). The criteria are 5 % in stiffness and 25 % in damping per
+    // seed.
     for (name, truth) in [("table1", table1()), ("stiff_slab", stiff_slab())] {
         let e = run(&truth, SEEDS);
         assert!(
@@ -75,13 +76,17 @@ fn table1_and_slab_stiffness_within_five_percent() {
 #[test]
 fn heavily_damped_soft_track_is_less_accurate_and_says_so() {
     // A damping ratio of 0.39 flattens P2, so the stiffness trades off against the roughness
-    // slope: measured over 50 seeds, stiffness sd 9.1 % (worst 22 %) and damping sd 8.4 %
-    // (worst 23 %). Require an rms error below 15 % in both, and the heavily-damped flag on
-    // every seed.
+    // slope. Measured over 50 seeds with the default window (0.7 to 4 times the peak):
+    // stiffness rms 17 % (worst 51 %), damping rms 8.2 % (worst 23 %); the old window of
+    // 1/3 to 3 times the peak did better here (9 %, worst 22 %) because the lower flank of a
+    // broad peak carries information, but it is biased by any bend in the roughness
+    // spectrum below P2 (see railrough-derive's identify_e2e). Require rms errors below 30 %
+    // and 15 %, and the heavily-damped flag on every seed: this result is not trustworthy
+    // and says so.
     let truth = soft_ballast();
     let e = run(&truth, SEEDS);
     assert!(
-        rms(&e.stiffness) < 0.15,
+        rms(&e.stiffness) < 0.30,
         "stiffness errors {:?}",
         e.stiffness
     );

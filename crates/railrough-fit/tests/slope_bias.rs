@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use railrough_fit::{identify, IdentifySettings};
+use railrough_fit::{identify, BandTerm, IdentifySettings};
 
 #[test]
 fn plain_scale_is_biased_on_sloped_roughness_and_order_one_is_not() {
@@ -13,6 +13,7 @@ fn plain_scale_is_biased_on_sloped_roughness_and_order_one_is_not() {
             .map(|order| {
                 let settings = IdentifySettings {
                     roughness_order: order,
+                    roughness_bands: BandTerm::None,
                     ..Default::default()
                 };
                 let id = identify(&truth, &spectrum, &settings).unwrap();
@@ -22,14 +23,14 @@ fn plain_scale_is_biased_on_sloped_roughness_and_order_one_is_not() {
                 )
             })
             .collect();
-        // Measured (default window 1/3..3 x peak): order 0 gives stiffness -23 % (Table 1),
-        // -29 % (soft ballast) and -31 % (slab), and damping -84 to -87 %. Require at least
-        // 10 %, the low end of the 10-25 % estimate, so the test fails if the scale
-        // fit stops being biased.
+        // Measured (default window 0.7..4 x peak, no band term): order 0 gives stiffness
+        // +12 % (Table 1), +43 % (soft ballast) and +2.8 % (slab), and damping -77 to -81 %.
+        // Require a damping error of at least 50 %, so the test fails if the scale fit stops
+        // being biased.
         assert!(
-            errors[0].0.abs() > 0.10,
-            "{name}: order-0 stiffness error only {:+.3}",
-            errors[0].0
+            errors[0].1.abs() > 0.50,
+            "{name}: order-0 damping error only {:+.3}",
+            errors[0].1
         );
         for (order, &(ek, ec)) in errors.iter().enumerate().skip(1) {
             // A power-law roughness is inside the model class from order 1 up: exact to the
@@ -52,11 +53,11 @@ fn curved_roughness(kappa: f64) -> f64 {
 
 #[test]
 fn curved_roughness_biases_order_one_and_not_order_two() {
-    // Measured with order 1: Table 1 stiffness -0.01 %, damping +13 % (a lightly damped peak
-    // puts curvature into its width); soft ballast stiffness -14 %, damping +2 % (a heavily
-    // damped peak trades its position against the spectrum's curvature).
+    // Measured with order 1 (default window 0.7..4 x peak): Table 1 stiffness -2.0 %, damping
+    // -2.3 %; soft ballast stiffness -8.4 %, damping -9.2 % (a heavily damped peak trades its
+    // position against the spectrum's curvature).
     let cases = [
-        ("table1", table1(), 1usize, 0.05),
+        ("table1", table1(), 1usize, 0.01),
         ("soft_ballast", soft_ballast(), 0usize, 0.05),
     ];
     for (name, truth, biased, min_bias) in cases {
@@ -65,6 +66,7 @@ fn curved_roughness_biases_order_one_and_not_order_two() {
             .map(|order| {
                 let settings = IdentifySettings {
                     roughness_order: order,
+                    roughness_bands: BandTerm::None,
                     ..Default::default()
                 };
                 let id = identify(&truth, &spectrum, &settings).unwrap();
@@ -74,7 +76,7 @@ fn curved_roughness_biases_order_one_and_not_order_two() {
                 ]
             })
             .collect();
-        // The bias must be visible (5 %, well below the measured 13-14 %) ...
+        // The bias must be visible (1 % and 5 %, below the measured 2.3 % and 8.4 %) ...
         assert!(
             errors[0][biased].abs() > min_bias,
             "{name}: order 1 errors {:?}",

@@ -24,13 +24,15 @@ fn identified_foundation_compensates_a_wrong_wheel_mass() {
     heavy.vehicle.m_w *= 1.2;
     let id = identify(&heavy, &spectrum, &IdentifySettings::default()).unwrap();
     let shift = rel(id.foundation_stiffness, truth.track.k_f);
-    // Measured: stiffness +27.7 % (the paper: +25 %), damping +33 % (the paper: +66 %), and
-    // the fitted P2 at 62.18 Hz against the true 61.85 Hz (57.01 Hz with the true foundation
-    // and the heavy wheel). Require a shift of 15-40 % and P2 within 1 Hz of the truth.
-    assert!((0.15..0.40).contains(&shift), "stiffness shift {shift:+.3}");
+    // Measured (default window 0.7..4 x peak): stiffness +16.6 % (the paper: +25 %), damping
+    // +7.1 % (the paper: +66 %), and the fitted P2 at 60.28 Hz against the true 61.85 Hz
+    // (57.01 Hz with the true foundation and the heavy wheel). Require a shift of 10-40 %
+    // and the fitted P2 to close at least half of the 4.8 Hz gap.
+    assert!((0.10..0.40).contains(&shift), "stiffness shift {shift:+.3}");
     let p2_true = railrough_fit::p2_frequency_hz(&truth).unwrap();
+    let p2_heavy = railrough_fit::p2_frequency_hz(&heavy).unwrap();
     assert!(
-        (id.model_p2_hz.unwrap() - p2_true).abs() < 1.0,
+        (id.model_p2_hz.unwrap() - p2_true).abs() < 0.5 * (p2_true - p2_heavy),
         "{:?}",
         id.model_p2_hz
     );
@@ -53,11 +55,13 @@ fn identified_foundation_compensates_a_wrong_wheel_mass() {
         n += 1.0;
     }
     let (rms_fitted, rms_true) = ((ss_fitted / n).sqrt(), (ss_true / n).sqrt());
-    // Measured: worst 0.79 dB and rms 0.45 dB with the identified foundation, against worst
-    // 3.54 dB and rms 2.21 dB with the true one. Require the identified one to be at least
-    // twice as good in both.
+    // Measured (default window 0.7..4 x peak): worst 1.69 dB and rms 0.77 dB with the
+    // identified foundation, against worst 3.54 dB and rms 2.21 dB with the true one (the
+    // window of 1/3..3 x peak, which this crate used before, gave 0.79 and 0.45 dB here but is
+    // biased by bends in real roughness spectra). Require the identified one to be 1.5 times
+    // better in the worst line and twice as good in rms.
     assert!(
-        2.0 * worst_fitted < worst_true && 2.0 * rms_fitted < rms_true,
+        1.5 * worst_fitted < worst_true && 2.0 * rms_fitted < rms_true,
         "identified: worst {worst_fitted:.2} dB rms {rms_fitted:.2} dB; true: worst \
          {worst_true:.2} dB rms {rms_true:.2} dB"
     );
