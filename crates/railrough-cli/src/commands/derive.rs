@@ -701,30 +701,13 @@ fn write_plots(
             .iter()
             .map(|b| (b.wavelength_m, b.level_db))
             .collect();
-        let mut series = vec![
-            Series {
-                name: if wb.is_some() {
-                    "rail roughness (wheel subtracted)".into()
-                } else {
-                    "derived rail roughness".into()
-                },
-                points: level.clone(),
-                style: LineStyle::Solid,
-                colour: 0,
-            },
-            Series {
-                name: String::new(),
-                points: level,
-                style: LineStyle::Markers,
-                colour: 0,
-            },
-            Series {
-                name: "ISO 3095:2013 limit".into(),
-                points: limit.clone(),
-                style: LineStyle::Dashed,
-                colour: 6,
-            },
-        ];
+        // The derived spectrum is drawn last, on top of the references.
+        let mut series = vec![Series {
+            name: "ISO 3095:2013 limit".into(),
+            points: limit.clone(),
+            style: LineStyle::Dashed,
+            colour: 6,
+        }];
         if let (Some(w), Some(spec)) = (wb, wheel) {
             series.push(Series {
                 name: "combined (before subtraction)".into(),
@@ -748,6 +731,22 @@ fn write_plots(
                 colour: 2,
             });
         }
+        series.push(Series {
+            name: if wb.is_some() {
+                "rail roughness (wheel subtracted)".into()
+            } else {
+                "derived rail roughness".into()
+            },
+            points: level.clone(),
+            style: LineStyle::Solid,
+            colour: 0,
+        });
+        series.push(Series {
+            name: String::new(),
+            points: level,
+            style: LineStyle::Markers,
+            colour: 0,
+        });
         let spec = PlotSpec {
             title: format!(
                 "Section {}: {:.1}-{:.1} m, {:.1} m/s",
