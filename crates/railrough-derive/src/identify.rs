@@ -6,7 +6,9 @@ use crate::error::DeriveError;
 use crate::plan::{plan_sections, DeriveSettings, SectionSpan, SkippedSection};
 use crate::section::{relative_bad, BadRange, Conversion, Deriver, ExcludedSegment, Samples};
 use railrough_dynamics::Model;
-use railrough_fit::{identify, AbaSpectrum, Identification, IdentifySettings};
+use railrough_fit::{
+    identify, AbaSpectrum, Identification, IdentifySettings, HANN_LINE_CORRELATION,
+};
 use serde::Serialize;
 
 /// The identification of one section.
@@ -61,6 +63,9 @@ pub fn identify_section(
         psd: avg.psd[1..].to_vec(),
         speed_mps: avg.speed_mps,
         n_averages: avg.segments_used,
+        // The segments are Hann-windowed and the grid is their own line spacing (exactly at
+        // constant speed), so neighbouring lines share power.
+        line_correlation: HANN_LINE_CORRELATION.to_vec(),
     };
     let result = identify(model, &aba, fit).map_err(|e| skip(format!("fit not possible: {e}")))?;
     Ok(IdentifiedSection {
