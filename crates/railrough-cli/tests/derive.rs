@@ -601,3 +601,39 @@ fn wheel_spectrum_is_energy_subtracted_per_band() {
     let out = derive(&rec, &model, &a);
     assert_input_error(&out, &["--wheel-spectrum"]);
 }
+
+#[test]
+fn speed_column_is_integrated_and_start_shifts_the_sections() {
+    let model = model_file();
+    let fs = SMALL_FS;
+    // time_s, accel_mps2, speed_mps: 0.5 s at 8 m/s then 0.5 s at 12 m/s, 10 m in all.
+    let n = (0.5 * fs) as usize;
+    let mut noise = Noise(NOISE_SEED);
+    let mut s = String::from("time_s,accel_mps2,speed_mps\n");
+    for i in 0..(2 * n) {
+        let v = if i < n { 8.0 } else { 12.0 };
+        writeln!(s, "{:e},{:e},{v}", i as f64 / fs, noise.next()).unwrap();
+    }
+    let rec = temp_path("speed.csv");
+    std::fs::write(&rec, s).unwrap();
+    let mut a = SMALL.to_vec();
+    a.extend(["--start", "1.5"]);
+    let doc = derive_json(&rec, &model, &a);
+    assert!(doc["recording"]["position_source"]
+        .as_str()
+        .unwrap()
+        .contains("speed_mps"));
+    let secs = doc["sections"].as_array().unwrap();
+    // From 1.5 m: 1.5-4.5 m and 4.5-7.5 m; the trapezoidal positions put 4 m at the speed
+    // change, so the first section is at 8 m/s but for its last 0.5 m, the second at 12 m/s.
+    assert_eq!(secs.len(), 2, "{doc}");
+    assert!((f(&secs[0]["start_m"]) - 1.5).abs() < 1e-12);
+    assert!((f(&secs[1]["end_m"]) - 7.5).abs() < 1e-12);
+    // Segment-mean speeds lie between the two speeds (1e-9 m/s: rounding of positions).
+    for sec in secs {
+        assert!(f(&sec["speed_min_mps"]) >= 8.0 - 1e-9);
+        assert!(f(&sec["speed_max_mps"]) <= 12.0 + 1e-9);
+    }
+    assert!((f(&secs[0]["speed_min_mps"]) - 8.0).abs() < 1e-9);
+    assert!((f(&secs[1]["speed_max_mps"]) - 12.0).abs() < 1e-9);
+}
