@@ -24,6 +24,10 @@ pub struct DeriveSettings {
     /// The shortest reported band must have its short-wavelength edge at least this many
     /// samples long at the section's mean speed (default 4, INTERFACE.md).
     pub samples_per_wavelength: f64,
+    /// Divide each periodogram line by |H|^2 averaged under the Hann window's spectral
+    /// kernel instead of its value at the line (default true; see
+    /// [`crate::section::inverse_h2`]). False is the paper's Eq. (1) applied literally.
+    pub window_averaged_h: bool,
 }
 
 impl Default for DeriveSettings {
@@ -35,6 +39,7 @@ impl Default for DeriveSettings {
             remove_mean: true,
             min_segment_fraction: 0.5,
             samples_per_wavelength: 4.0,
+            window_averaged_h: true,
         }
     }
 }

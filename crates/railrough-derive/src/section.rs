@@ -289,6 +289,9 @@ pub struct Deriver {
     periodogram: Periodogram,
     seg_psd: Vec<f64>,
     inv_h2: HashMap<usize, Vec<f64>>,
+    /// Hann power kernels per segment length (independent of the model, kept across
+    /// sections).
+    kernels: HashMap<usize, Vec<(f64, f64)>>,
 }
 
 /// Averaged narrowband spectrum of a section before band integration.
@@ -426,18 +429,20 @@ impl Deriver {
             // Density per Hz -> per cycle/m: S(k) = v S(f), since f = v k.
             match conversion {
                 Conversion::Roughness(model) => {
-                    let inv = self.inv_h2.entry(n).or_insert_with(|| {
-                        (0..=n / 2)
-                            .map(|k| {
-                                if k == 0 {
-                                    0.0
-                                } else {
-                                    let w = 2.0 * std::f64::consts::PI * k as f64 * df;
-                                    1.0 / model.transfer_function(w).norm_sqr()
-                                }
-                            })
-                            .collect()
-                    });
+                    let kernel = if settings.window_averaged_h {
+                        Some(
+                            self.kernels
+                                .entry(n)
+                                .or_insert_with(|| hann_power_kernel(n))
+                                .as_slice(),
+                        )
+                    } else {
+                        None
+                    };
+                    let inv = self
+                        .inv_h2
+                        .entry(n)
+                        .or_insert_with(|| inverse_h2(model, n, df, kernel));
                     for (s, g) in self.seg_psd.iter_mut().zip(inv.iter()) {
                         *s *= v * g;
                     }
@@ -500,6 +505,105 @@ impl Deriver {
             }),
         }
     }
+}
+
+/// Quadrature of the Hann window's spectral power kernel, in bins: `(offset, weight)` over
+/// +-[`KERNEL_HALF_BINS`] bins at [`KERNEL_STEPS`] points per bin, weights summing to 1.
+///
+/// For a stationary input with density S(f), the expected Hann periodogram at bin j is
+/// sum_i weight_i S(f_j + u_i df): the window smears every line over its neighbours.
+pub fn hann_power_kernel(n: usize) -> Vec<(f64, f64)> {
+    let w = railrough_signal::hann(n);
+    let half = (KERNEL_HALF_BINS * KERNEL_STEPS) as i64;
+    let mut k: Vec<(f64, f64)> = (-half..=half)
+        .map(|i| {
+            let u = i as f64 / KERNEL_STEPS as f64;
+            // |W(u)|^2 with W(u) = sum_m w_m exp(-2 pi i u m / n), by a rotating phasor.
+            let step =
+                num_complex::Complex64::from_polar(1.0, -2.0 * std::f64::consts::PI * u / n as f64);
+            let mut ph = num_complex::Complex64::new(1.0, 0.0);
+            let mut acc = num_complex::Complex64::new(0.0, 0.0);
+            for &wm in &w {
+                acc += ph * wm;
+                ph *= step;
+            }
+            (u, acc.norm_sqr())
+        })
+        .collect();
+    // Trapezoid ends, then normalise: the truncated tails (beyond 8 bins the Hann kernel
+    // holds about 1e-5 of its energy) are spread over the rest.
+    if let Some(first) = k.first_mut() {
+        first.1 *= 0.5;
+    }
+    if let Some(last) = k.last_mut() {
+        last.1 *= 0.5;
+    }
+    let total: f64 = k.iter().map(|x| x.1).sum();
+    for x in k.iter_mut() {
+        x.1 /= total;
+    }
+    k
+}
+
+/// Half-width of the kernel quadrature, bins.
+pub const KERNEL_HALF_BINS: usize = 8;
+/// Quadrature points per bin: the integrand (kernel times |H|^2) is smooth on a quarter bin.
+pub const KERNEL_STEPS: usize = 4;
+
+/// 1/|H|^2 at the one-sided bins k df, k = 0..=n/2 (0 at DC, where H = 0).
+///
+/// With a `kernel` ([`hann_power_kernel`] of length n), |H|^2 is replaced by its average under the Hann power kernel,
+/// sum_i weight_i |H(f_k + u_i df)|^2: the periodogram of the ABA at a line carries its
+/// neighbours' roughness weighted by *their* |H|^2, so dividing by the kernel-averaged
+/// |H|^2 is unbiased for roughness that is smooth over a few lines. Dividing by the point
+/// value (the paper's literal Eq. (1) per line) is biased where |H|^2 is curved on the scale
+/// of a line: at the P2 peak with few lines per band (long wavelengths), about -1 dB for a
+/// soft track whose P2 falls in the 0.8 m band.
+pub fn inverse_h2(
+    model: &railrough_dynamics::Model,
+    n: usize,
+    df: f64,
+    kernel: Option<&[(f64, f64)]>,
+) -> Vec<f64> {
+    let h2 = |f: f64| {
+        model
+            .transfer_function(2.0 * std::f64::consts::PI * f.abs())
+            .norm_sqr()
+    };
+    let Some(kernel) = kernel else {
+        return (0..=n / 2)
+            .map(|k| if k == 0 { 0.0 } else { 1.0 / h2(k as f64 * df) })
+            .collect();
+    };
+    let steps = KERNEL_STEPS as i64;
+    let half = (KERNEL_HALF_BINS * KERNEL_STEPS) as i64;
+    // |H|^2 on the quarter-bin grid from -8 bins to n/2 + 8 bins, evaluated once.
+    let lo = -half;
+    let hi = (n / 2) as i64 * steps + half;
+    let grid: Vec<f64> = (lo..=hi)
+        .map(|i| {
+            let f = i as f64 / steps as f64 * df;
+            if i == 0 {
+                0.0
+            } else {
+                h2(f)
+            }
+        })
+        .collect();
+    (0..=n / 2)
+        .map(|k| {
+            if k == 0 {
+                return 0.0;
+            }
+            let centre = k as i64 * steps - lo;
+            let avg: f64 = kernel
+                .iter()
+                .enumerate()
+                .map(|(i, (_, wt))| wt * grid[(centre - half + i as i64) as usize])
+                .sum();
+            1.0 / avg
+        })
+        .collect()
 }
 
 /// Track length covered by the excluded segments, counting overlaps once.

@@ -186,6 +186,44 @@ fn table1_at_20_mps_every_band_within_1_db() {
 }
 
 #[test]
+fn soft_ballast_heavy_wheel_at_30_mps_every_band_within_1_db_with_window_averaged_h() {
+    // This model's P2 (38.5 Hz) lies at 0.78 m at 30 m/s, in the 0.8 m band, which 4 m
+    // segments resolve with one line. Dividing each line by the point |H|^2 (the paper's
+    // Eq. (1) literally) is biased by about -0.9 dB there, because the Hann window mixes
+    // neighbouring lines weighted by their own |H|^2; the window-averaged |H|^2 (the
+    // default) removes that bias. Several seeds, since one seed can pass by luck.
+    let s = paper_settings();
+    let literal = DeriveSettings {
+        window_averaged_h: false,
+        ..s
+    };
+    let mut worst_avg = 0.0f64;
+    let mut worst_lit = 0.0f64;
+    for k in 0..3 {
+        let (d, rail) = simulate_and_derive(
+            &ballasted_heavy(),
+            &SpeedProfile::Constant(30.0),
+            30.0,
+            one_section_length(),
+            SEED_BALLAST + 17 * k,
+            &s,
+        );
+        worst_avg = worst_avg.max(section_error_db(&d, 0, &rail, "ballast 30 m/s, averaged H"));
+        let (d, rail) = simulate_and_derive(
+            &ballasted_heavy(),
+            &SpeedProfile::Constant(30.0),
+            30.0,
+            one_section_length(),
+            SEED_BALLAST + 17 * k,
+            &literal,
+        );
+        worst_lit = worst_lit.max(section_error_db(&d, 0, &rail, "ballast 30 m/s, point H"));
+    }
+    eprintln!("ballast 30 m/s: worst {worst_avg:.2} dB averaged H, {worst_lit:.2} dB point H");
+    assert!(worst_avg < TOLERANCE_DB, "max band error {worst_avg:.2} dB");
+}
+
+#[test]
 fn soft_ballast_heavy_wheel_at_15_mps_every_band_within_1_db() {
     // 15 m/s rather than 30 m/s: this model's P2 (38.5 Hz) lies at 0.78 m at 30 m/s, on the
     // 0.8 m band, which 4 m segments resolve with one spectral line; there the Hann window's

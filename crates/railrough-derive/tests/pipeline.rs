@@ -14,8 +14,69 @@ fn small_settings() -> DeriveSettings {
     DeriveSettings {
         segment_length_m: 1.0,
         segments: 5,
+        // The paper's Eq. (1) per line; the window-averaged variant has its own reference.
+        window_averaged_h: false,
         ..DeriveSettings::default()
     }
+}
+
+/// Slow window-averaged |H|^2 at line k: the Hann power kernel by direct cos/sin sums at
+/// quarter-bin offsets over +-8 bins, trapezoid weights, normalised, times |H|^2 there.
+fn slow_averaged_h2(model: &Model, n: usize, df: f64, k: usize) -> f64 {
+    let w: Vec<f64> = (0..n)
+        .map(|m| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * m as f64 / n as f64).cos())
+        .collect();
+    let mut num = 0.0;
+    let mut den = 0.0;
+    for i in -32i64..=32 {
+        let u = i as f64 / 4.0;
+        let (mut re, mut im) = (0.0, 0.0);
+        for (m, wm) in w.iter().enumerate() {
+            let ph = -2.0 * std::f64::consts::PI * u * m as f64 / n as f64;
+            re += wm * ph.cos();
+            im += wm * ph.sin();
+        }
+        let trap = if i.abs() == 32 { 0.5 } else { 1.0 };
+        let kern = trap * (re * re + im * im);
+        let f = (k as f64 + u) * df;
+        let h2 = if f == 0.0 {
+            0.0
+        } else {
+            model
+                .transfer_function(2.0 * std::f64::consts::PI * f.abs())
+                .norm_sqr()
+        };
+        num += kern * h2;
+        den += kern;
+    }
+    num / den
+}
+
+#[test]
+fn window_averaged_transfer_function_equals_direct_quadrature() {
+    let model = Model::table1();
+    // 4 m segments at 20 m/s and 25.6 kHz: n = 5120, lines 5 Hz apart; P2 sits on ~3 lines.
+    let n = 5120;
+    let df = 25600.0 / n as f64;
+    let kernel = railrough_derive::section::hann_power_kernel(n);
+    let fast = railrough_derive::section::inverse_h2(&model, n, df, Some(&kernel));
+    for k in [1usize, 2, 5, 12, 13, 36, 200, 267, 1000, 2560] {
+        let slow = 1.0 / slow_averaged_h2(&model, n, df, k);
+        // Same quadrature, different summation order (phasor recurrence vs direct cos/sin
+        // over 5120 terms): 1e-9 relative is far above rounding, far below any real error.
+        assert!(
+            (fast[k] / slow - 1.0).abs() < 1e-9,
+            "line {k}: {} vs {slow}",
+            fast[k]
+        );
+    }
+    // Where |H|^2 is smooth on the scale of a line the average is the point value: at 1 kHz
+    // |H|^2 changes by ~1e-3 per line, so the kernel's second moment gives < 1e-4.
+    let point = railrough_derive::section::inverse_h2(&model, n, df, None);
+    assert!((fast[200] / point[200] - 1.0).abs() < 1e-4);
+    // At the P2 peak (63.7 Hz, line 12.7) the point value overstates the peak that the
+    // window sees; the average is lower, so 1/|H|^2 is larger.
+    assert!(fast[13] > point[13] * 1.02, "{} vs {}", fast[13], point[13]);
 }
 
 /// A recording with positions from a speed law v(t), white-noise acceleration.
