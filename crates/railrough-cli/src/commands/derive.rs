@@ -105,6 +105,13 @@ pub struct Args {
     /// cycle/m, before any wheel subtraction) in the output; it is large.
     #[arg(long)]
     pub narrowband: bool,
+
+    /// Divide each periodogram line by |H|^2 at the line itself (the paper's Eq. (1)
+    /// literally) instead of by |H|^2 averaged under the Hann window's spectral kernel (the
+    /// default, which removes a bias of up to about 1 dB where P2 falls in a band of only one
+    /// or two lines).
+    #[arg(long)]
+    pub point_h: bool,
 }
 
 /// clap value parser: any finite number.
@@ -222,6 +229,8 @@ struct SettingsJson {
     remove_mean: bool,
     min_segment_fraction: f64,
     samples_per_wavelength: f64,
+    /// Whether |H|^2 is averaged under the Hann window's kernel (false: the point value).
+    window_averaged_h: bool,
 }
 
 #[derive(Debug, Serialize)]
@@ -357,6 +366,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         segment_length_m: args.segment_length,
         segments: args.segments as usize,
         overlap: args.overlap,
+        window_averaged_h: !args.point_h,
         ..DeriveSettings::default()
     };
     let first_m = samples.position_m[0];
@@ -443,6 +453,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
                 remove_mean: settings.remove_mean,
                 min_segment_fraction: settings.min_segment_fraction,
                 samples_per_wavelength: settings.samples_per_wavelength,
+                window_averaged_h: settings.window_averaged_h,
             },
             recording: RecordingJson {
                 path: args.recording.display().to_string(),
