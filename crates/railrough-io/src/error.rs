@@ -266,6 +266,23 @@ pub enum IoError {
         stop_speed_mps: f64,
     },
 
+    /// A Parquet file that arrow-rs cannot read (not Parquet, corrupt, an unsupported
+    /// encoding or compression).
+    #[error("{origin}cannot read the Parquet file: {message}")]
+    Parquet { origin: Origin, message: String },
+
+    /// A recording column of a type other than a floating-point number.
+    #[error("{origin}column `{column}` has type {found}; recording columns must be float64 (double) or float32 (float)")]
+    ColumnType {
+        origin: Origin,
+        column: &'static str,
+        found: String,
+    },
+
+    /// A Parquet recording given to a build without Parquet support.
+    #[error("{origin}this build reads no Parquet files; rebuild with `--features parquet` (cargo build --release --features parquet) or convert the recording to CSV")]
+    ParquetUnsupported { origin: Origin },
+
     /// Columns handed to a writer have different lengths.
     #[error("cannot write {what}: the columns have different lengths ({lengths:?})")]
     LengthMismatch {
@@ -305,7 +322,10 @@ impl IoError {
             | NonUniformSampleRate { origin, .. }
             | PositionNotIncreasing { origin, .. }
             | TooFewRows { origin, .. }
-            | NeverMoves { origin, .. } => Some(origin),
+            | NeverMoves { origin, .. }
+            | Parquet { origin, .. }
+            | ColumnType { origin, .. }
+            | ParquetUnsupported { origin } => Some(origin),
             InvalidOption { .. } | LengthMismatch { .. } => None,
         }
     }
@@ -335,7 +355,10 @@ impl IoError {
             | NonUniformSampleRate { origin, .. }
             | PositionNotIncreasing { origin, .. }
             | TooFewRows { origin, .. }
-            | NeverMoves { origin, .. } => Some(origin),
+            | NeverMoves { origin, .. }
+            | Parquet { origin, .. }
+            | ColumnType { origin, .. }
+            | ParquetUnsupported { origin } => Some(origin),
             InvalidOption { .. } | LengthMismatch { .. } => None,
         }
     }

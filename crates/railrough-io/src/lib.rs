@@ -72,6 +72,17 @@
 //! three-column recordings it reads 7.5 M rows/s on one core, where the `csv` crate's
 //! general parser managed 2.9 M rows/s; blocks of lines are parsed in parallel.
 //!
+//! # Parquet
+//!
+//! With the `parquet` feature, `read_recording_parquet` (and [`RecordingReader::open`],
+//! [`read_recording`] for files named `.parquet` / `.pq`) read Apache Parquet recordings
+//! with the same column names, float64 or float32, through the same checks and fault scan
+//! as CSV, streamed by record batch; `write_recording_parquet` writes one. Without the
+//! feature a Parquet file is [`IoError::ParquetUnsupported`]. What differs from CSV
+//! (documented on `RecordingReader::open_parquet`): columns must be float64 or float32, a
+//! null is an error like an empty field, line numbers in errors are those of the same data
+//! as CSV (header line 1), and float32 times are only precise enough for short recordings.
+//!
 //! # Model file
 //!
 //! [`read_model`] / [`parse_model`] check every key: unknown tables and keys (with the
@@ -82,6 +93,8 @@
 mod error;
 mod faults;
 mod model;
+#[cfg(feature = "parquet")]
+mod parquet;
 mod recording;
 mod text;
 mod write;
@@ -93,9 +106,11 @@ pub use model::{
     parse_model_from_table, parse_toml_table, read_model, read_toml_table, required_number,
     required_positive, MODEL_TABLES, TRACK_KEYS, VEHICLE_KEYS,
 };
+#[cfg(feature = "parquet")]
+pub use parquet::{read_recording_parquet, write_recording_parquet};
 pub use recording::{
     columns, read_recording, read_recording_from_reader, Chunk, PositionSource, ReadOptions,
-    Recording, RecordingReader,
+    Recording, RecordingFormat, RecordingReader,
 };
 pub use write::{
     profile_columns, read_profile_csv, read_profile_from_reader, write_profile_csv,

@@ -1,5 +1,7 @@
-//! Recordings: CSV with `time_s`, `accel_mps2` and `position_m` or `speed_mps`
-//! (INTERFACE.md, "Recording file"), read whole or in chunks.
+//! Recordings: CSV (or, with the `parquet` feature, Apache Parquet) with `time_s`,
+//! `accel_mps2` and `position_m` or `speed_mps` (INTERFACE.md, "Recording file"), read
+//! whole or in chunks. Both formats go through the same checks: a format only turns its
+//! rows into [`RawRow`]s.
 
 use std::collections::VecDeque;
 use std::fs::File;
@@ -188,7 +190,42 @@ impl Chunk {
     }
 }
 
-/// Reads a whole recording file (see [`RecordingReader`] for the format and the checks).
+/// The file formats a recording is read from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum RecordingFormat {
+    /// Comma-separated text with a header line (see [`RecordingReader`]).
+    Csv,
+    /// Apache Parquet with float64 or float32 columns of the same names (needs the
+    /// `parquet` feature; see `read_recording_parquet`).
+    Parquet,
+}
+
+impl RecordingFormat {
+    /// The format a file name says: `.parquet` or `.pq` (any case) is Parquet, anything
+    /// else CSV.
+    pub fn from_path(path: &Path) -> RecordingFormat {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("parquet" | "pq") => RecordingFormat::Parquet,
+            _ => RecordingFormat::Csv,
+        }
+    }
+
+    /// Lowercase name for messages (`csv`, `parquet`).
+    pub fn name(self) -> &'static str {
+        match self {
+            RecordingFormat::Csv => "csv",
+            RecordingFormat::Parquet => "parquet",
+        }
+    }
+}
+
+/// Reads a whole recording file, CSV or Parquet by its extension (see
+/// [`RecordingReader::open`]; [`RecordingReader`] for the format and the checks).
 pub fn read_recording(path: &Path, opts: &ReadOptions) -> Result<Recording, IoError> {
     RecordingReader::open(path, opts)?.read_to_end()
 }
@@ -226,15 +263,36 @@ struct Columns {
     slots: Vec<u8>,
 }
 
+/// One data row as a format reads it, before the checks that span rows.
 #[derive(Debug, Clone, Copy)]
-struct RawRow {
-    line: u64,
-    t: f64,
+pub(crate) struct RawRow {
+    /// 1-based line of the file (for Parquet: of the equivalent CSV, header on line 1).
+    pub(crate) line: u64,
+    pub(crate) t: f64,
     /// Decimal exponent of the last printed digit of the time.
-    t_res_exp: i32,
-    a: f64,
-    x: f64,
-    v: f64,
+    pub(crate) t_res_exp: i32,
+    pub(crate) a: f64,
+    /// Position, NaN without a position column.
+    pub(crate) x: f64,
+    /// Speed, NaN without a speed column.
+    pub(crate) v: f64,
+}
+
+/// Where rows come from.
+pub(crate) enum RowSource<R: Read> {
+    Csv(LineReader<R>),
+    #[cfg(feature = "parquet")]
+    Parquet(Box<crate::parquet::BatchRows>),
+}
+
+impl<R: Read> RowSource<R> {
+    fn csv(&mut self) -> Option<&mut LineReader<R>> {
+        match self {
+            RowSource::Csv(lines) => Some(lines),
+            #[cfg(feature = "parquet")]
+            RowSource::Parquet(_) => None,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -261,7 +319,7 @@ struct Previous {
 /// Which conditions are fatal and which are faults is listed in the crate docs. After an
 /// error the reader yields nothing more.
 pub struct RecordingReader<R: Read> {
-    lines: LineReader<R>,
+    rows: RowSource<R>,
     origin: Origin,
     cols: Columns,
     header: Vec<String>,
@@ -277,6 +335,8 @@ pub struct RecordingReader<R: Read> {
     /// The finest printed time resolution so far, as a decimal exponent and as seconds.
     t_res_exp: i32,
     t_res: f64,
+    /// Relative spacing of the stored times (f64, or f32 for a float32 Parquet column).
+    time_eps: f64,
     t0: f64,
     x0: f64,
     max_x: f64,
@@ -288,8 +348,23 @@ pub struct RecordingReader<R: Read> {
 }
 
 impl RecordingReader<File> {
-    /// Opens a recording file; errors name the file.
+    /// Opens a recording file, CSV or Parquet by its extension
+    /// ([`RecordingFormat::from_path`]); errors name the file. A Parquet file in a build
+    /// without the `parquet` feature is [`IoError::ParquetUnsupported`].
     pub fn open(path: &Path, opts: &ReadOptions) -> Result<RecordingReader<File>, IoError> {
+        match RecordingFormat::from_path(path) {
+            RecordingFormat::Csv => RecordingReader::open_csv(path, opts),
+            #[cfg(feature = "parquet")]
+            RecordingFormat::Parquet => RecordingReader::open_parquet(path, opts),
+            #[cfg(not(feature = "parquet"))]
+            RecordingFormat::Parquet => Err(IoError::ParquetUnsupported {
+                origin: Origin::file(path),
+            }),
+        }
+    }
+
+    /// Opens a CSV recording file whatever its extension; errors name the file.
+    pub fn open_csv(path: &Path, opts: &ReadOptions) -> Result<RecordingReader<File>, IoError> {
         let file = File::open(path).map_err(|source| IoError::Read {
             origin: Origin::file(path),
             source,
@@ -316,6 +391,19 @@ impl<R: Read> RecordingReader<R> {
         opts.validate()?;
         let mut lines = LineReader::new(reader);
         let header = read_header(&mut lines, &origin)?;
+        RecordingReader::from_source(RowSource::Csv(lines), header, origin, opts, f64::EPSILON)
+    }
+
+    /// The checks and state shared by every format: columns by name, where positions come
+    /// from, and the sample interval from the first rows. `time_eps` is the relative
+    /// spacing of the stored times.
+    pub(crate) fn from_source(
+        rows: RowSource<R>,
+        header: Vec<String>,
+        origin: Origin,
+        opts: &ReadOptions,
+        time_eps: f64,
+    ) -> Result<RecordingReader<R>, IoError> {
         let find = |name: &'static str| find_column(&header, name, &origin);
         let cols = Columns {
             time: find(columns::TIME)?.ok_or_else(|| missing(columns::TIME, &header, &origin))?,
@@ -346,7 +434,7 @@ impl<R: Read> RecordingReader<R> {
             });
         };
         let mut reader = RecordingReader {
-            lines,
+            rows,
             origin,
             cols,
             header,
@@ -360,6 +448,7 @@ impl<R: Read> RecordingReader<R> {
             prev: None,
             t_res_exp: i32::MAX,
             t_res: f64::INFINITY,
+            time_eps,
             t0: f64::NAN,
             x0: f64::NAN,
             max_x: f64::NEG_INFINITY,
@@ -556,7 +645,7 @@ impl<R: Read> RecordingReader<R> {
                     // round-trip output prints exact values, some of them short (`6`).
                     let tolerance = self.opts.jitter_tolerance * self.dt
                         + self.t_res
-                        + 4.0 * f64::EPSILON * raw.t.abs();
+                        + 4.0 * self.time_eps * raw.t.abs();
                     if (interval - self.dt).abs() > tolerance {
                         return Err(IoError::NonUniformSampleRate {
                             origin: self.origin.clone(),
@@ -616,8 +705,24 @@ impl<R: Read> RecordingReader<R> {
     /// for what spans rows (time increasing) and for line numbers, so that rows and the first
     /// error are those of a line-by-line read. Returns false at the end of the input.
     fn refill(&mut self) -> Result<bool, IoError> {
-        let first_line = self.lines.lines_read() + 1;
-        let block = match self.lines.next_block(BLOCK_BYTES) {
+        #[cfg(feature = "parquet")]
+        if let RowSource::Parquet(batches) = &mut self.rows {
+            let Some((rows, error)) = batches.next_rows(&self.origin)? else {
+                return Ok(false);
+            };
+            for row in rows {
+                if !self.queue_raw(row) {
+                    return Ok(true);
+                }
+            }
+            self.raw_error = error;
+            return Ok(true);
+        }
+        let Some(lines) = self.rows.csv() else {
+            return Ok(false);
+        };
+        let first_line = lines.lines_read() + 1;
+        let block = match lines.next_block(BLOCK_BYTES) {
             Ok(Some(block)) => block,
             Ok(None) => return Ok(false),
             Err(e) => return Err(line_error(e, &self.origin)),
@@ -638,19 +743,9 @@ impl<R: Read> RecordingReader<R> {
         for piece in parsed {
             for mut row in piece.rows {
                 row.line += offset;
-                if let Some(prev_t) = self.raw_prev {
-                    if row.t <= prev_t {
-                        self.raw_error = Some(IoError::TimeNotIncreasing {
-                            origin: self.origin.clone(),
-                            line: row.line,
-                            previous_s: prev_t,
-                            time_s: row.t,
-                        });
-                        return Ok(true);
-                    }
+                if !self.queue_raw(row) {
+                    return Ok(true);
                 }
-                self.raw_prev = Some(row.t);
-                self.raw.push_back(row);
             }
             if let Some(e) = piece.error {
                 self.raw_error = Some(e.into_error(&self.origin, offset));
@@ -658,8 +753,29 @@ impl<R: Read> RecordingReader<R> {
             }
             offset += piece.lines;
         }
-        self.lines.count_lines(offset + 1 - first_line);
+        if let Some(lines) = self.rows.csv() {
+            lines.count_lines(offset + 1 - first_line);
+        }
         Ok(true)
+    }
+
+    /// Queues a row after checking that time increases; false, with the error queued
+    /// instead, when it does not.
+    fn queue_raw(&mut self, row: RawRow) -> bool {
+        if let Some(prev_t) = self.raw_prev {
+            if row.t <= prev_t {
+                self.raw_error = Some(IoError::TimeNotIncreasing {
+                    origin: self.origin.clone(),
+                    line: row.line,
+                    previous_s: prev_t,
+                    time_s: row.t,
+                });
+                return false;
+            }
+        }
+        self.raw_prev = Some(row.t);
+        self.raw.push_back(row);
+        true
     }
 }
 

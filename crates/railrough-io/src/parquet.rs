@@ -1,0 +1,474 @@
+//! Apache Parquet recordings (feature `parquet`): the columns of a CSV recording, read with
+//! arrow-rs, through the same checks and fault scan as CSV.
+//!
+//! The reader turns record batches into the rows the CSV parser makes and hands them to the
+//! shared [`RecordingReader`] core, so validation, sample-rate calibration, position
+//! sources and faults cannot drift apart between the formats. What differs:
+//!
+//! - Columns must be float64 (double) or float32 (float); any other type is
+//!   [`IoError::ColumnType`]. A null is an error like an empty CSV field
+//!   ([`IoError::InvalidNumber`] with the text `null`).
+//! - Line numbers in errors are those of the same data as CSV: the header is line 1, data
+//!   row `i` (0-based) is line `i + 2`.
+//! - The time resolution that widens the jitter tolerance is the decimal resolution the
+//!   times have when printed shortest round-trip, as a CSV writer prints them: times that
+//!   went through a `%.6f` CSV keep their 1 us steps and are accepted as the CSV was. For a
+//!   float32 time column the relative tolerance is float32's spacing, so float32 times only
+//!   work while that spacing (t * 1.2e-7 s) stays well below the sample interval: about the
+//!   first minutes at 25.6 kHz. Store times as float64.
+//!
+//! Memory: record batches of 32 768 rows, read row group by row group, page by page.
+//!
+//! arrow-rs panics on some damaged files (metadata that contradicts itself) instead of
+//! returning an error. Those panics are caught and reported as [`IoError::Parquet`]; a
+//! panic hook installed on first use keeps them off standard error while passing every
+//! other panic to the hook that was there before.
+
+use std::borrow::Cow;
+use std::cell::Cell;
+use std::fs::File;
+use std::panic::AssertUnwindSafe;
+use std::path::Path;
+use std::sync::Once;
+
+use arrow_array::cast::AsArray;
+use arrow_array::types::{Float32Type, Float64Type};
+use arrow_array::{Array, RecordBatch};
+use arrow_schema::DataType;
+use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
+use parquet::arrow::ProjectionMask;
+
+use crate::error::{IoError, Origin};
+use crate::recording::{
+    columns, find_column, non_finite, RawRow, ReadOptions, Recording, RecordingReader, RowSource,
+};
+use crate::text::parse_number;
+
+/// Rows per record batch: about what one CSV block holds, so both formats need the same
+/// memory.
+const BATCH_ROWS: usize = 1 << 15;
+
+/// The used columns in the order the CSV reader checks a row's fields.
+const USED: [&str; 4] = [
+    columns::TIME,
+    columns::ACCEL,
+    columns::POSITION,
+    columns::SPEED,
+];
+
+/// Rows per row group written by [`write_recording_parquet`]: 1 Mi rows (24 MiB of three
+/// float64 columns), pyarrow's default.
+const WRITE_ROW_GROUP: usize = 1 << 20;
+
+/// Writes a recording as Parquet: float64 columns `time_s`, `position_m`, `accel_mps2`
+/// (s, m, m/s^2; the columns of [`crate::write_recording_csv`]), snappy-compressed, in row
+/// groups of 1 Mi rows. [`read_recording_parquet`] reads back the same bits.
+pub fn write_recording_parquet(
+    path: &Path,
+    time_s: &[f64],
+    position_m: &[f64],
+    accel_mps2: &[f64],
+) -> Result<(), IoError> {
+    use arrow_array::{ArrayRef, Float64Array};
+    use arrow_schema::{Field, Schema};
+    use parquet::arrow::ArrowWriter;
+    use parquet::basic::Compression;
+    use parquet::file::properties::WriterProperties;
+    use std::sync::Arc;
+
+    let lengths = [time_s.len(), position_m.len(), accel_mps2.len()];
+    if lengths.iter().any(|&n| n != lengths[0]) {
+        return Err(IoError::LengthMismatch {
+            what: "a recording",
+            lengths: lengths.to_vec(),
+        });
+    }
+    let origin = Origin::file(path);
+    let names = [columns::TIME, columns::POSITION, columns::ACCEL];
+    let schema = Arc::new(Schema::new(
+        names
+            .iter()
+            .map(|n| Field::new(*n, DataType::Float64, false))
+            .collect::<Vec<_>>(),
+    ));
+    let file = File::create(path).map_err(|source| IoError::Write {
+        origin: origin.clone(),
+        source,
+    })?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_max_row_group_row_count(Some(WRITE_ROW_GROUP))
+        .build();
+    let write_error = |e: parquet::errors::ParquetError| IoError::Write {
+        origin: origin.clone(),
+        source: std::io::Error::other(e.to_string()),
+    };
+    let mut writer =
+        ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(write_error)?;
+    for start in (0..lengths[0]).step_by(WRITE_ROW_GROUP) {
+        let end = (start + WRITE_ROW_GROUP).min(lengths[0]);
+        let arrays: Vec<ArrayRef> = [time_s, position_m, accel_mps2]
+            .iter()
+            .map(|c| Arc::new(Float64Array::from(c[start..end].to_vec())) as ArrayRef)
+            .collect();
+        let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| IoError::Write {
+            origin: origin.clone(),
+            source: std::io::Error::other(e.to_string()),
+        })?;
+        writer.write(&batch).map_err(write_error)?;
+    }
+    writer.close().map_err(write_error)?;
+    Ok(())
+}
+
+/// Reads a whole Parquet recording (see [`RecordingReader::open_parquet`]).
+pub fn read_recording_parquet(path: &Path, opts: &ReadOptions) -> Result<Recording, IoError> {
+    RecordingReader::open_parquet(path, opts)?.read_to_end()
+}
+
+impl RecordingReader<File> {
+    /// Opens a Parquet recording whatever its extension; errors name the file.
+    ///
+    /// Columns are found by name among the top-level fields (others are not read) and
+    /// must be float64 or float32 ([`IoError::ColumnType`] otherwise); the checks and
+    /// faults are those of CSV. Reads the schema and at least the first 1025 rows (to find
+    /// the sample rate), so schema errors, a recording of fewer than 2 rows and errors in
+    /// those rows surface here. An empty (0-byte) file is [`IoError::Empty`], as for CSV; a
+    /// file arrow-rs cannot read (also a damaged one that makes arrow-rs panic) is
+    /// [`IoError::Parquet`].
+    ///
+    /// A null is an error like an empty CSV field ([`IoError::InvalidNumber`] with the
+    /// text `null`). Line numbers in errors are those of the same data as CSV: the header is
+    /// line 1, data row `i` (0-based) line `i + 2`. The time resolution that widens the
+    /// jitter tolerance is that of the times printed shortest round-trip, so times that
+    /// went through a `%.6f` CSV read as that CSV did. A float32 time column is only precise
+    /// enough while its spacing (t * 1.2e-7 s) stays well below the sample interval, about
+    /// the first minutes at 25.6 kHz: store times as float64.
+    pub fn open_parquet(path: &Path, opts: &ReadOptions) -> Result<RecordingReader<File>, IoError> {
+        opts.validate()?;
+        let origin = Origin::file(path);
+        let read_error = |source| IoError::Read {
+            origin: origin.clone(),
+            source,
+        };
+        let file = File::open(path).map_err(read_error)?;
+        if file.metadata().map_err(read_error)?.len() == 0 {
+            return Err(IoError::Empty { origin });
+        }
+        let builder = catch_panic(|| ParquetRecordBatchReaderBuilder::try_new(file))
+            .map_err(|message| IoError::Parquet {
+                origin: origin.clone(),
+                message,
+            })?
+            .map_err(|e| parquet_error(&origin, e))?;
+        let schema = builder.schema().clone();
+        let header: Vec<String> = schema
+            .fields()
+            .iter()
+            .map(|f| f.name().trim().to_string())
+            .collect();
+        let mut roots = Vec::new();
+        let mut single = [false; 4];
+        for (slot, name) in USED.into_iter().enumerate() {
+            let Some(i) = find_column(&header, name, &origin)? else {
+                continue;
+            };
+            single[slot] = match schema.field(i).data_type() {
+                DataType::Float64 => false,
+                DataType::Float32 => true,
+                other => {
+                    return Err(IoError::ColumnType {
+                        origin,
+                        column: name,
+                        found: other.to_string(),
+                    })
+                }
+            };
+            roots.push(i);
+        }
+        let mask = ProjectionMask::roots(builder.parquet_schema(), roots);
+        let reader = catch_panic(|| {
+            builder
+                .with_projection(mask)
+                .with_batch_size(BATCH_ROWS)
+                .build()
+        })
+        .map_err(|message| IoError::Parquet {
+            origin: origin.clone(),
+            message,
+        })?
+        .map_err(|e| parquet_error(&origin, e))?;
+        let time_eps = if single[0] {
+            f64::from(f32::EPSILON)
+        } else {
+            f64::EPSILON
+        };
+        let batches = BatchRows {
+            reader,
+            rows: 0,
+            time_single: single[0],
+            t_res_exp: i32::MAX,
+            done: false,
+        };
+        RecordingReader::from_source(
+            RowSource::Parquet(Box::new(batches)),
+            header,
+            origin,
+            opts,
+            time_eps,
+        )
+    }
+}
+
+thread_local! {
+    /// Set while this thread runs arrow-rs code whose panics are caught.
+    static CATCHING: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `f`, turning a panic into its message (the file is damaged). Panics inside are
+/// kept off standard error; see the module docs.
+fn catch_panic<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    static HOOK: Once = Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !CATCHING.with(Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    let was = CATCHING.with(|c| c.replace(true));
+    let result = std::panic::catch_unwind(AssertUnwindSafe(f));
+    CATCHING.with(|c| c.set(was));
+    result.map_err(|payload| {
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown failure".to_string());
+        format!("the file is damaged ({what})")
+    })
+}
+
+fn parquet_error(origin: &Origin, e: parquet::errors::ParquetError) -> IoError {
+    IoError::Parquet {
+        origin: origin.clone(),
+        message: e.to_string(),
+    }
+}
+
+/// The rows of a batch up to its first bad row, and the error of that row.
+type BatchOutcome = (Vec<RawRow>, Option<IoError>);
+
+/// Record batches turned into rows.
+pub(crate) struct BatchRows {
+    reader: ParquetRecordBatchReader,
+    /// Data rows read so far.
+    rows: u64,
+    time_single: bool,
+    /// The finest printed time resolution so far (see the module docs), as the decimal
+    /// exponent of the last digit.
+    t_res_exp: i32,
+    done: bool,
+}
+
+/// One column of a batch as f64 values, and the array when it has nulls.
+struct Values<'a> {
+    values: Cow<'a, [f64]>,
+    nulls: Option<&'a dyn Array>,
+}
+
+impl<'a> Values<'a> {
+    fn of(batch: &'a RecordBatch, name: &str) -> Option<Values<'a>> {
+        let array = batch.column_by_name(name)?;
+        let values = if let Some(a) = array.as_primitive_opt::<Float64Type>() {
+            Cow::Borrowed(a.values().as_ref())
+        } else {
+            // The schema check admits only float64 and float32.
+            let a = array.as_primitive_opt::<Float32Type>()?;
+            Cow::Owned(a.values().iter().map(|&v| f64::from(v)).collect())
+        };
+        Some(Values {
+            values,
+            nulls: (array.null_count() > 0).then_some(array.as_ref()),
+        })
+    }
+
+    fn get(&self, i: usize) -> Option<f64> {
+        match self.nulls {
+            Some(a) if a.is_null(i) => None,
+            _ => Some(self.values[i]),
+        }
+    }
+}
+
+impl BatchRows {
+    /// The rows of the next record batch, up to its first bad row, and the error of that
+    /// row; `None` at the end of the file.
+    pub(crate) fn next_rows(&mut self, origin: &Origin) -> Result<Option<BatchOutcome>, IoError> {
+        if self.done {
+            return Ok(None);
+        }
+        let next = catch_panic(|| self.reader.next())
+            .unwrap_or_else(|message| Some(Err(arrow_schema::ArrowError::ParquetError(message))));
+        let batch = match next {
+            None => {
+                self.done = true;
+                return Ok(None);
+            }
+            Some(Err(e)) => {
+                self.done = true;
+                let message = match e {
+                    arrow_schema::ArrowError::ParquetError(m) => m,
+                    other => other.to_string(),
+                };
+                return Err(IoError::Parquet {
+                    origin: origin.clone(),
+                    message,
+                });
+            }
+            Some(Ok(batch)) => batch,
+        };
+        let cols: Vec<Option<Values>> = USED.iter().map(|n| Values::of(&batch, n)).collect();
+        let n = batch.num_rows();
+        let mut rows = Vec::with_capacity(n);
+        for i in 0..n {
+            let line = self.rows + i as u64 + 2;
+            // Checked in the CSV reader's order: each used column's field, then finiteness
+            // of time, position and speed.
+            let mut values = [f64::NAN; 4];
+            for (slot, col) in cols.iter().enumerate() {
+                let Some(col) = col else { continue };
+                match col.get(i) {
+                    Some(v) => values[slot] = v,
+                    None => {
+                        self.done = true;
+                        return Ok(Some((
+                            rows,
+                            Some(IoError::InvalidNumber {
+                                origin: origin.clone(),
+                                line,
+                                column: USED[slot],
+                                text: "null".to_string(),
+                            }),
+                        )));
+                    }
+                }
+            }
+            for slot in [0, 2, 3] {
+                if cols[slot].is_some() && !values[slot].is_finite() {
+                    self.done = true;
+                    let e = non_finite(origin, line, USED[slot], values[slot]);
+                    return Ok(Some((rows, Some(e))));
+                }
+            }
+            let [t, a, x, v] = values;
+            self.note_resolution(t);
+            rows.push(RawRow {
+                line,
+                t,
+                t_res_exp: self.t_res_exp,
+                a,
+                x,
+                v,
+            });
+        }
+        self.rows += n as u64;
+        Ok(Some((rows, None)))
+    }
+
+    /// Lowers the finest time resolution when `t` prints with a finer last digit. Cheap
+    /// when it does not (one multiply, round and divide), which is nearly every row: the
+    /// finest resolution settles within the first rows.
+    fn note_resolution(&mut self, t: f64) {
+        let e = self.t_res_exp;
+        if e < -(POW10.len() as i32 - 1) {
+            // Below 1e-22 s a resolution changes no tolerance.
+            return;
+        }
+        if prints_at(t, e, self.time_single) != Some(true) {
+            let printed = printed_exponent(t, self.time_single);
+            self.t_res_exp = self.t_res_exp.min(printed);
+        }
+    }
+}
+
+/// Exact powers of ten (1e22 is the largest exactly representable in an f64).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Whether `t` prints with its last digit at 10^e or coarser: whether the multiple of 10^e
+/// nearest `t` reads back as `t`. The multiple `m 10^e` is read back exactly as a parser
+/// would (Clinger: `m` and 10^|e| are exact doubles and one operation rounds correctly);
+/// `None` when 10^e is not an exact double. For float32 times the comparison is in float32.
+fn prints_at(t: f64, e: i32, single: bool) -> Option<bool> {
+    let p = *POW10.get(usize::try_from(e.unsigned_abs()).ok()?)?;
+    let scaled = if e < 0 { t * p } else { t / p };
+    if !scaled.is_finite() {
+        return None;
+    }
+    if scaled.abs() > 9_007_199_254_740_992.0 {
+        // 10^e is below the spacing of doubles at t, so some multiple of it lies within
+        // half a spacing of t and reads back as t.
+        return Some(true);
+    }
+    let m = scaled.round();
+    let back = if e < 0 { m / p } else { m * p };
+    Some(if single {
+        (back as f32).to_bits() == (t as f32).to_bits()
+    } else {
+        back.to_bits() == t.to_bits() || (back == 0.0 && t == 0.0)
+    })
+}
+
+/// The decimal exponent of the last digit of `t` printed shortest round-trip (as Rust's and
+/// Python's float formatting print it), in the precision it is stored in.
+fn printed_exponent(t: f64, single: bool) -> i32 {
+    let text = if single {
+        format!("{:e}", t as f32)
+    } else {
+        format!("{t:e}")
+    };
+    parse_number(text.as_bytes()).map_or(0, |(_, e)| e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn printed_exponent_is_the_last_digit_of_the_shortest_text() {
+        assert_eq!(printed_exponent(3.90625e-5, false), -10);
+        assert_eq!(printed_exponent(0.000039, false), -6);
+        assert_eq!(printed_exponent(12.0, false), 0);
+        assert_eq!(printed_exponent(120.0, false), 1);
+        assert_eq!(printed_exponent(0.0, false), 0);
+        assert_eq!(printed_exponent(f64::from(0.1f32), true), -1);
+        assert_eq!(printed_exponent(f64::from(0.1f32), false), -17);
+    }
+
+    #[test]
+    fn prints_at_agrees_with_the_shortest_text() {
+        // 1 us steps as `%.6f` prints them: coarse enough at 1e-6, not at 1e-5.
+        let t = 123.456789;
+        assert_eq!(prints_at(t, -6, false), Some(true));
+        assert_eq!(prints_at(t, -5, false), Some(false));
+        assert_eq!(prints_at(t, -7, false), Some(true));
+        // An exact binary fraction needs all its digits.
+        assert_eq!(prints_at(3.90625e-5, -10, false), Some(true));
+        assert_eq!(prints_at(3.90625e-5, -9, false), Some(false));
+        assert_eq!(prints_at(1.0, 30, false), None);
+        for (i, t) in [0.0, 1e-3, 0.1 + 0.2, 7.0 / 25_600.0, 3600.123456]
+            .into_iter()
+            .enumerate()
+        {
+            let e = printed_exponent(t, false);
+            assert_eq!(prints_at(t, e, false), Some(true), "case {i}: {t} at {e}");
+            if t != 0.0 {
+                assert_eq!(prints_at(t, e + 1, false), Some(false), "case {i}: {t}");
+            }
+        }
+    }
+}
