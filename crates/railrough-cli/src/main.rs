@@ -38,6 +38,9 @@ enum Commands {
     /// Run the paper's experiments end to end on built-in defaults (Table 1, ISO 3095:2013
     /// roughness, seeded) and write figures, tables and summary.json.
     Reproduce(commands::reproduce::Args),
+    /// Wheel and rail roughness separated by synchronous averaging over whole wheel
+    /// revolutions (paper Section 5), with the circumference estimated from the recording.
+    Separate(commands::separate::Args),
     /// Simulate an axle-box acceleration recording (moving-element vehicle-track model) from
     /// a simulation file, with synthesised, measured or zero rail and wheel roughness.
     Simulate(commands::simulate::Args),
@@ -49,6 +52,7 @@ impl Commands {
             Commands::Derive(args) => commands::derive::run(args, ctx),
             Commands::Model(args) => commands::model::run(args, ctx),
             Commands::Reproduce(args) => commands::reproduce::run(args, ctx),
+            Commands::Separate(args) => commands::separate::run(args, ctx),
             Commands::Simulate(args) => commands::simulate::run(args, ctx),
         }
     }

@@ -8,6 +8,7 @@ pub mod derive;
 pub mod model;
 pub mod recording;
 pub mod reproduce;
+pub mod separate;
 pub mod simulate;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};

@@ -1,0 +1,743 @@
+//! `railrough separate`: wheel and rail roughness separated by synchronous averaging over
+//! whole wheel revolutions (paper Section 5), for consecutive sections of track.
+
+use crate::commands::recording::{self, FaultReport};
+use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
+use crate::plot::{self, LineStyle, PlotSpec, Series};
+use anyhow::{bail, Context as _};
+use railrough_derive::separate::{
+    plan_separation, separate_recording, separation_length_m, wheel_spectrum, CombRejection,
+    ComponentBands, SeparatedNarrowband, SeparatedSection, Separation, LEAK_WARNING_DB,
+};
+use railrough_derive::{DeriveSettings, SeparateSettings, SkippedSection};
+use railrough_io::PositionSource;
+use railrough_spectra::{iso3095_2013_limit, Band};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const AFTER_HELP: &str = "\
+Each section averages --revolutions whole wheel revolutions of the circumference
+pi x wheel diameter (the model's wheel_diameter, or --wheel-diameter), from --start onwards;
+sections follow each other, each N x C x (1 + the circumference search) long (62.51 m for
+18 revolutions of a 1.1 m wheel), and the roughness spectra of each are taken over the
+usual --segments x --segment-length m from its start (62 m). Unless
+--no-estimate-circumference is given, the circumference is estimated from the recording
+(the maximum periodic energy within +-0.5 %) and used when the periodicity is clear and the
+estimate gains over the nominal value; the report says which was used and why.
+
+Per section: rail (time-domain subtraction of the repeat-extended wheel average), wheel
+(the repeat-extended average), combined (no separation) and the rail by energy (PSD)
+subtraction, in one-third-octave bands of wavelength (dB re 1 um), with the ISO 3095:2013
+limit. Band levels are corrected for the comb filter's 1/N leak of random rail roughness
+into the wheel estimate (--no-leak-correction: as the paper, uncorrected). The comb
+diagnostic per band gives the theoretical broadband rejection 10 lg(1/N) and the
+non-synchronous content found in the wheel estimate; a band is flagged (!) when that content
+is within 6 dB of the rail level: a rail corrugation close to a multiple of the wheel's
+rotation frequency was probably taken for wheel roughness, and the rail band is low.
+
+--wheel-out writes the energy average of the wheel band levels over all separated sections
+(JSON, kind \"railrough-wheel-spectrum\"), for `railrough derive --wheel-spectrum`.
+
+A section with a recording fault anywhere in its revolutions is skipped, as is the
+remainder at the end; both are listed with the reason.
+
+Exit status:
+  0  success (also when some sections are skipped; they are reported)
+  1  input error: unreadable or invalid recording or model, a recording too short for one
+     section, no section usable, or an output file that cannot be written
+  2  usage error (unknown option, missing or malformed value)";
+
+/// Options of `railrough separate`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = AFTER_HELP)]
+pub struct Args {
+    /// Recording (CSV) with columns time_s (s), accel_mps2 (m/s^2) and position_m (m) or
+    /// speed_mps (m/s); extra columns are ignored.
+    #[arg(value_name = "RECORDING.CSV")]
+    pub recording: PathBuf,
+
+    /// Model file (TOML) with [vehicle] and [track] tables, SI units.
+    #[arg(long, value_name = "PATH")]
+    pub model: PathBuf,
+
+    /// Constant train speed in m/s, for a recording with neither position_m nor speed_mps.
+    #[arg(long, value_name = "M/S", value_parser = positive_f64, allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+
+    /// Whole wheel revolutions averaged per section (a count, at least 2).
+    #[arg(long, value_name = "N", default_value_t = 18,
+          value_parser = clap::value_parser!(u32).range(2..=100_000))]
+    pub revolutions: u32,
+
+    /// Nominal wheel diameter in m (default: the model file's wheel_diameter); the
+    /// circumference is pi x this.
+    #[arg(long, value_name = "M", value_parser = positive_f64, allow_negative_numbers = true)]
+    pub wheel_diameter: Option<f64>,
+
+    /// Use the nominal circumference as it is, without estimating it from the recording.
+    #[arg(long)]
+    pub no_estimate_circumference: bool,
+
+    /// Half-width of the circumference search, in percent of the nominal circumference, in
+    /// (0, 5].
+    #[arg(long, value_name = "PERCENT", default_value = "0.5", value_parser = search_percent,
+          allow_negative_numbers = true)]
+    pub circumference_search: f64,
+
+    /// Report the band levels as derived, without the correction for the comb filter's 1/N
+    /// leak of rail roughness into the wheel estimate.
+    #[arg(long)]
+    pub no_leak_correction: bool,
+
+    /// Segment length in m; wavelengths up to a quarter of it are reported (EN 15610).
+    #[arg(long, value_name = "M", default_value = "4", value_parser = positive_f64,
+          allow_negative_numbers = true)]
+    pub segment_length: f64,
+
+    /// Segments per section for the spectra (a count, at least 1).
+    #[arg(long, value_name = "N", default_value_t = 30,
+          value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub segments: u32,
+
+    /// Start of the first section, m of track position (default: the first sample's
+    /// position).
+    #[arg(long, value_name = "M", value_parser = finite_f64, allow_negative_numbers = true)]
+    pub start: Option<f64>,
+
+    /// Write the wheel roughness spectrum (energy average of the sections' wheel band
+    /// levels, dB re 1 um) to this JSON file, for `railrough derive --wheel-spectrum`.
+    #[arg(long, value_name = "WHEEL.JSON")]
+    pub wheel_out: Option<PathBuf>,
+
+    /// Print one JSON document on standard output instead of the text report.
+    #[arg(long)]
+    pub json: bool,
+
+    /// Include the narrowband roughness PSDs (wavelength in m; rail, wheel, combined and
+    /// PSD-subtraction rail in m^2 per cycle/m, as derived) in the output; they are large.
+    #[arg(long)]
+    pub narrowband: bool,
+
+    /// Write figures to this directory (created if missing): per section the wheel, rail,
+    /// combined and PSD-subtraction rail band spectra against the ISO 3095:2013 limit (dB re
+    /// 1 um over wavelength in m), and their narrowband PSDs (dB re 1 um^2/(cycle/m) over
+    /// wavelength in m, both axes logarithmic); SVG and PNG.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+}
+
+/// clap value parser: any finite number.
+fn finite_f64(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not allowed: the value must be finite"))
+    }
+}
+
+/// clap value parser: a search half-width in percent, in (0, 5].
+fn search_percent(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if v > 0.0 && v <= 5.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v} is not allowed: the search half-width is a percentage in (0, 5], e.g. 0.5"
+        ))
+    }
+}
+
+/// The JSON document of `railrough separate --json`.
+#[derive(Debug, Serialize)]
+struct Report<'a> {
+    sections: Vec<SectionJson<'a>>,
+    /// Every stretch of the recording that is not in `sections`, with the reason (the
+    /// remainder at the end included).
+    skipped: &'a [SkippedSection],
+    /// Faults found in the recording (a section holding one is skipped).
+    faults: Vec<FaultReport>,
+    settings: SettingsJson,
+    recording: RecordingJson,
+    /// The `--wheel-out` file, if written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    wheel_out: Option<WheelOutJson>,
+}
+
+#[derive(Debug, Serialize)]
+struct SectionJson<'a> {
+    index: usize,
+    /// Start of the averaged revolutions and of the spectra, m.
+    start_m: f64,
+    /// End of the averaged revolutions (start + N x C), m.
+    end_m: f64,
+    /// End of the spectra's segments, m.
+    psd_end_m: f64,
+    /// Mean speed, m/s.
+    speed_mps: f64,
+    revolutions: usize,
+    samples_per_revolution: usize,
+    circumference: &'a railrough_derive::separate::CircumferenceReport,
+    leak_corrected: bool,
+    rail: &'a ComponentBands,
+    wheel: &'a ComponentBands,
+    combined: &'a ComponentBands,
+    rail_psd_subtraction: &'a ComponentBands,
+    /// Per band: broadband comb rejection (dB), wheel harmonics in the band, the
+    /// non-synchronous content of the wheel estimate (dB re 1 um, and relative to the rail
+    /// and wheel levels in dB) and the leak warning.
+    comb_rejection: &'a [CombRejection],
+    /// Bands flagged by the comb diagnostic, nominal wavelength in m.
+    leak_warnings_m: Vec<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    narrowband: Option<&'a SeparatedNarrowband>,
+}
+
+#[derive(Debug, Serialize)]
+struct SettingsJson {
+    /// m
+    segment_length_m: f64,
+    segments: usize,
+    /// Fraction of the segment length.
+    overlap: f64,
+    /// Track the spectra of one section span, m.
+    spectrum_length_m: f64,
+    /// Track one separation section spans (and the step between sections), m.
+    section_length_m: f64,
+    /// Start of the first section, m.
+    start_m: f64,
+    revolutions: usize,
+    /// m
+    wheel_diameter_m: f64,
+    /// "model file" or "--wheel-diameter".
+    wheel_diameter_source: &'static str,
+    /// pi x wheel_diameter_m, m.
+    nominal_circumference_m: f64,
+    estimate_circumference: bool,
+    /// Half-width of the search as a fraction of the nominal circumference.
+    circumference_search: f64,
+    min_energy_gain: f64,
+    min_peak_to_median: f64,
+    leak_correction: bool,
+    /// dB: a band is flagged when its non-synchronous content exceeds the rail level minus
+    /// this much.
+    leak_warning_db: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct RecordingJson {
+    path: String,
+    samples: usize,
+    /// Hz
+    sample_rate_hz: f64,
+    /// s
+    duration_s: f64,
+    /// "position_m column", "integrated speed_mps", or "constant --speed".
+    position_source: String,
+    /// m
+    first_position_m: f64,
+    /// End of the covered track (last position plus one sample interval), m.
+    covered_end_m: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct WheelOutJson {
+    path: String,
+    /// Sections whose wheel levels were energy-averaged.
+    sections_averaged: usize,
+    bands: usize,
+}
+
+fn position_source(p: PositionSource) -> String {
+    match p {
+        PositionSource::Column => "position_m column".into(),
+        PositionSource::IntegratedSpeed => "integrated speed_mps".into(),
+        PositionSource::ConstantSpeed(v) => format!("constant --speed {v} m/s"),
+    }
+}
+
+/// Runs `railrough separate`.
+pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
+    let model = load_model(&args.model)?;
+    let (diameter, diameter_source) = match args.wheel_diameter {
+        Some(d) => (d, "--wheel-diameter"),
+        None => (model.vehicle.wheel_diameter, "model file"),
+    };
+    let sep = SeparateSettings {
+        revolutions: args.revolutions as usize,
+        estimate_circumference: !args.no_estimate_circumference,
+        circumference_search: args.circumference_search / 100.0,
+        correct_leak: !args.no_leak_correction,
+        ..SeparateSettings::for_wheel_diameter(diameter)
+    };
+    let settings = DeriveSettings {
+        segment_length_m: args.segment_length,
+        segments: args.segments as usize,
+        ..DeriveSettings::default()
+    };
+
+    let loaded = recording::load(&args.recording, args.speed)?;
+    let samples = loaded.samples();
+    let first_m = samples.position_m[0];
+    let covered_end_m = samples.covered_end_m();
+    if let Some(a) = args.start {
+        if a < first_m || a >= covered_end_m {
+            bail!(
+                "--start {a} m lies outside the recording, which covers {first_m:.2}-{covered_end_m:.2} m"
+            );
+        }
+    }
+    let what = || format!("cannot separate {}", args.recording.display());
+    let plan =
+        plan_separation(first_m, covered_end_m, args.start, &sep, &settings).with_context(what)?;
+    let start_m = args.start.unwrap_or(first_m);
+    ctx.progress(format_args!(
+        "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s); {} \
+         section(s) of {} revolutions of a {:.4} m wheel",
+        args.recording.display(),
+        samples.time_s.len(),
+        samples.sample_rate_hz,
+        covered_end_m - first_m,
+        first_m,
+        loaded.rec.faults.len(),
+        plan.sections.len(),
+        sep.revolutions,
+        sep.nominal_circumference_m
+    ));
+
+    let bar = ctx.progress_bar(plan.sections.len() as u64, "separating sections");
+    let d = separate_recording(
+        &samples,
+        &loaded.bad,
+        &model,
+        &settings,
+        &sep,
+        args.start,
+        &|done, _| bar.set_position(done as u64),
+    )
+    .with_context(what)?;
+    bar.finish_and_clear();
+    ctx.progress(format_args!(
+        "separated {} section(s), {} skipped",
+        d.sections.len(),
+        d.skipped.len()
+    ));
+
+    let wheel_out = match &args.wheel_out {
+        Some(path) => {
+            let w = wheel_spectrum(&d.sections)
+                .ok_or_else(|| anyhow::anyhow!("no separated section to store"))?;
+            let mut text = serde_json::to_string_pretty(&w)?;
+            text.push('\n');
+            std::fs::write(path, text)
+                .with_context(|| format!("cannot write --wheel-out {}", path.display()))?;
+            ctx.progress(format_args!(
+                "wrote the wheel spectrum ({} bands, {} section(s)) to {}",
+                w.bands.len(),
+                d.sections.len(),
+                path.display()
+            ));
+            Some(WheelOutJson {
+                path: path.display().to_string(),
+                sections_averaged: d.sections.len(),
+                bands: w.bands.len(),
+            })
+        }
+        None => None,
+    };
+
+    if let Some(dir) = &args.plot {
+        let n = write_plots(dir, &d)?;
+        ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
+    }
+
+    let faults = loaded.fault_reports();
+    if args.json {
+        let report = Report {
+            sections: d
+                .sections
+                .iter()
+                .map(|s| section_json(s, args.narrowband))
+                .collect(),
+            skipped: &d.skipped,
+            faults,
+            settings: SettingsJson {
+                segment_length_m: settings.segment_length_m,
+                segments: settings.segments,
+                overlap: settings.overlap,
+                spectrum_length_m: settings.section_length_m(),
+                section_length_m: separation_length_m(&sep, &settings),
+                start_m,
+                revolutions: sep.revolutions,
+                wheel_diameter_m: diameter,
+                wheel_diameter_source: diameter_source,
+                nominal_circumference_m: sep.nominal_circumference_m,
+                estimate_circumference: sep.estimate_circumference,
+                circumference_search: sep.circumference_search,
+                min_energy_gain: sep.min_energy_gain,
+                min_peak_to_median: sep.min_peak_to_median,
+                leak_correction: sep.correct_leak,
+                leak_warning_db: LEAK_WARNING_DB,
+            },
+            recording: RecordingJson {
+                path: args.recording.display().to_string(),
+                samples: samples.time_s.len(),
+                sample_rate_hz: samples.sample_rate_hz,
+                duration_s: loaded.rec.duration_s(),
+                position_source: position_source(loaded.rec.position_source),
+                first_position_m: first_m,
+                covered_end_m,
+            },
+            wheel_out,
+        };
+        return print_json(&report);
+    }
+    let text = text_report(&args, &d, &faults, start_m, diameter_source)?;
+    print_stdout(&text)
+}
+
+fn section_json(s: &SeparatedSection, narrowband: bool) -> SectionJson<'_> {
+    SectionJson {
+        index: s.index,
+        start_m: s.start_m,
+        end_m: s.end_m,
+        psd_end_m: s.psd_end_m,
+        speed_mps: s.speed_mps,
+        revolutions: s.revolutions,
+        samples_per_revolution: s.samples_per_revolution,
+        circumference: &s.circumference,
+        leak_corrected: s.leak_corrected,
+        rail: &s.rail,
+        wheel: &s.wheel,
+        combined: &s.combined,
+        rail_psd_subtraction: &s.rail_psd_subtraction,
+        comb_rejection: &s.comb_rejection,
+        leak_warnings_m: warnings(s),
+        narrowband: narrowband.then_some(&s.narrowband),
+    }
+}
+
+fn warnings(s: &SeparatedSection) -> Vec<f64> {
+    s.comb_rejection
+        .iter()
+        .filter(|c| c.leak_warning)
+        .map(|c| c.wavelength_m)
+        .collect()
+}
+
+fn band_points(c: &ComponentBands) -> Vec<(f64, f64)> {
+    c.bands
+        .iter()
+        .map(|b| (b.wavelength_m, b.level_db))
+        .collect()
+}
+
+/// Narrowband PSD as a level, dB re 1 um^2/(cycle/m), over wavelength, within the
+/// wavelength range `(shortest, longest)` m (zeros are left out).
+fn psd_points(wavelength_m: &[f64], psd: &[f64], range: (f64, f64)) -> Vec<(f64, f64)> {
+    wavelength_m
+        .iter()
+        .zip(psd)
+        .filter(|(w, p)| **p > 0.0 && (range.0..=range.1).contains(*w))
+        .map(|(w, p)| (*w, 10.0 * (p / 1e-12).log10()))
+        .collect()
+}
+
+/// The wavelengths the reported bands cover, m: from the shortest band's short edge to the
+/// longest band's long edge (beyond them the narrowband PSD holds nothing that is reported,
+/// and above the shortest band only the roll-off of the data).
+fn band_range(c: &ComponentBands) -> (f64, f64) {
+    let edge = |b: Option<&railrough_derive::BandLevel>, long: bool| {
+        b.and_then(|b| Band::from_nominal_wavelength(b.wavelength_m))
+            .map(|b| {
+                if long {
+                    b.long_edge_wavelength_m()
+                } else {
+                    b.short_edge_wavelength_m()
+                }
+            })
+    };
+    (
+        edge(c.bands.last(), false).unwrap_or(0.0),
+        edge(c.bands.first(), true).unwrap_or(f64::INFINITY),
+    )
+}
+
+fn write_plots(dir: &Path, d: &Separation) -> anyhow::Result<usize> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the --plot directory {}", dir.display()))?;
+    let limit: Vec<(f64, f64)> = iso3095_2013_limit()
+        .iter()
+        .map(|(b, l)| (b.nominal_wavelength_m(), l))
+        .collect();
+    let mut written = 0;
+    for sec in &d.sections {
+        let title = format!(
+            "Section {}: {:.1}-{:.1} m, {:.1} m/s, {} revolutions of {:.4} m",
+            sec.index,
+            sec.start_m,
+            sec.end_m,
+            sec.speed_mps,
+            sec.revolutions,
+            sec.circumference.used_m
+        );
+        let mut series = vec![Series {
+            name: "ISO 3095:2013 limit".into(),
+            points: limit.clone(),
+            style: LineStyle::Dashed,
+            colour: 6,
+        }];
+        for (name, c, colour) in [
+            ("derived wheel", &sec.wheel, 1),
+            ("derived combined", &sec.combined, 3),
+            ("derived rail (time domain sub.)", &sec.rail, 0),
+        ] {
+            series.push(Series {
+                name: name.into(),
+                points: band_points(c),
+                style: LineStyle::Solid,
+                colour,
+            });
+            series.push(Series {
+                name: String::new(),
+                points: band_points(c),
+                style: LineStyle::Markers,
+                colour,
+            });
+        }
+        series.push(Series {
+            name: "derived rail (PSD subtraction)".into(),
+            points: band_points(&sec.rail_psd_subtraction),
+            style: LineStyle::Dashed,
+            colour: 2,
+        });
+        let bands = PlotSpec {
+            title: title.clone(),
+            x_label: "Wavelength (m)".into(),
+            y_label: "Roughness level (dB re 1 \u{b5}m)".into(),
+            log_x: true,
+            series,
+            markers: Vec::new(),
+        };
+        let nb = &sec.narrowband;
+        let range = band_range(&sec.rail);
+        let narrow = PlotSpec {
+            title,
+            x_label: "Wavelength (m)".into(),
+            y_label: "Roughness PSD (dB re 1 \u{b5}m\u{b2}/(cycle/m))".into(),
+            log_x: true,
+            series: vec![
+                Series {
+                    name: "derived combined".into(),
+                    points: psd_points(&nb.wavelength_m, &nb.combined, range),
+                    style: LineStyle::Solid,
+                    colour: 3,
+                },
+                Series {
+                    name: "derived wheel".into(),
+                    points: psd_points(&nb.wavelength_m, &nb.wheel, range),
+                    style: LineStyle::Solid,
+                    colour: 1,
+                },
+                Series {
+                    name: "derived rail (time domain sub.)".into(),
+                    points: psd_points(&nb.wavelength_m, &nb.rail, range),
+                    style: LineStyle::Solid,
+                    colour: 0,
+                },
+                Series {
+                    name: "derived rail (PSD subtraction)".into(),
+                    points: psd_points(&nb.wavelength_m, &nb.rail_psd_subtraction, range),
+                    style: LineStyle::Dashed,
+                    colour: 2,
+                },
+            ],
+            markers: Vec::new(),
+        };
+        for ext in ["svg", "png"] {
+            plot::wavelength_plot(
+                &dir.join(format!("separate-{:03}.{ext}", sec.index)),
+                &bands,
+            )?;
+            plot::wavelength_plot(
+                &dir.join(format!("separate-{:03}-narrowband.{ext}", sec.index)),
+                &narrow,
+            )?;
+            written += 2;
+        }
+    }
+    Ok(written)
+}
+
+fn fmt_opt(v: Option<f64>, width: usize) -> String {
+    match v {
+        Some(x) => format!("{x:>width$.2}"),
+        None => format!("{:>width$}", "-"),
+    }
+}
+
+fn text_report(
+    args: &Args,
+    d: &Separation,
+    faults: &[FaultReport],
+    start_m: f64,
+    diameter_source: &str,
+) -> anyhow::Result<String> {
+    let mut s = String::new();
+    let sep = &d.separate;
+    writeln!(
+        s,
+        "recording: {}   model: {}",
+        args.recording.display(),
+        args.model.display()
+    )?;
+    writeln!(
+        s,
+        "sections of {} revolutions (nominal circumference {:.4} m, wheel diameter from the {}), \
+         {:.2} m each from {:.2} m; spectra over {} x {} m segments ({:.2} m); levels in dB re \
+         1 um{}",
+        sep.revolutions,
+        sep.nominal_circumference_m,
+        diameter_source,
+        d.section_length_m,
+        start_m,
+        d.settings.segments,
+        d.settings.segment_length_m,
+        d.settings.section_length_m(),
+        if sep.correct_leak {
+            ", corrected for the comb leak"
+        } else {
+            ", uncorrected"
+        }
+    )?;
+    let mut summary = Vec::new();
+    for sec in &d.sections {
+        let c = &sec.circumference;
+        writeln!(s)?;
+        writeln!(
+            s,
+            "section {}: {:.2}-{:.2} m (spectra to {:.2} m), {:.2} m/s, {} points per revolution",
+            sec.index,
+            sec.start_m,
+            sec.end_m,
+            sec.psd_end_m,
+            sec.speed_mps,
+            sec.samples_per_revolution
+        )?;
+        writeln!(
+            s,
+            "  circumference: nominal {:.5} m, estimated {}, used {:.5} m ({})",
+            c.nominal_m,
+            c.estimated_m
+                .map_or("-".to_string(), |e| format!("{e:.5} m")),
+            c.used_m,
+            c.decision
+        )?;
+        writeln!(
+            s,
+            "  {:>14}  {:>9}  {:>9}  {:>9}  {:>9}  {:>9}  {:>13}",
+            "wavelength (m)", "rail", "wheel", "combined", "rail PSD", "limit", "nonsync-rail"
+        )?;
+        for i in 0..sec.rail.bands.len() {
+            let r = &sec.rail.bands[i];
+            let cr = &sec.comb_rejection[i];
+            writeln!(
+                s,
+                "  {:>14}  {:>9.2}  {:>9.2}  {:>9.2}  {:>9.2}  {}  {:>13.1}{}",
+                r.wavelength_m,
+                r.level_db,
+                sec.wheel.bands[i].level_db,
+                sec.combined.bands[i].level_db,
+                sec.rail_psd_subtraction.bands[i].level_db,
+                fmt_opt(r.limit_db, 9),
+                cr.nonsync_minus_rail_db,
+                if cr.leak_warning { " !" } else { "" }
+            )?;
+        }
+        if !sec.wheel.floored_m.is_empty() {
+            writeln!(
+                s,
+                "  wheel not measurable (mostly rail leak; level is an upper bound) at {:?} m",
+                sec.wheel.floored_m
+            )?;
+        }
+        let flagged = warnings(sec);
+        if !flagged.is_empty() {
+            writeln!(
+                s,
+                "  ! rail content close to a wheel harmonic was probably taken for wheel \
+                 roughness at {flagged:?} m: the rail levels there are low"
+            )?;
+        }
+        if args.narrowband {
+            let nb = &sec.narrowband;
+            writeln!(
+                s,
+                "  narrowband roughness PSDs (as derived), line spacing {} cycles/m, m^2/(cycle/m):",
+                nb.dk_cpm
+            )?;
+            writeln!(
+                s,
+                "  {:>14}  {:>12}  {:>12}  {:>12}  {:>12}",
+                "wavelength (m)", "rail", "wheel", "combined", "rail PSD"
+            )?;
+            for j in 0..nb.wavelength_m.len() {
+                writeln!(
+                    s,
+                    "  {:>14.6}  {:>12.4e}  {:>12.4e}  {:>12.4e}  {:>12.4e}",
+                    nb.wavelength_m[j],
+                    nb.rail[j],
+                    nb.wheel[j],
+                    nb.combined[j],
+                    nb.rail_psd_subtraction[j]
+                )?;
+            }
+        }
+        let line = format!(
+            "section {} ({:.2}-{:.2} m): circumference {:.5} m ({}), {} bands, {} flagged",
+            sec.index,
+            sec.start_m,
+            sec.end_m,
+            c.used_m,
+            if c.used_estimate {
+                "estimated"
+            } else {
+                "nominal"
+            },
+            sec.rail.bands.len(),
+            flagged.len()
+        );
+        writeln!(s, "  {line}")?;
+        summary.push(line);
+    }
+    writeln!(s)?;
+    writeln!(s, "summary:")?;
+    for line in &summary {
+        writeln!(s, "  {line}")?;
+    }
+    for k in &d.skipped {
+        writeln!(
+            s,
+            "  skipped {:.2}-{:.2} m ({:.2} m): {}",
+            k.start_m, k.end_m, k.length_m, k.reason
+        )?;
+    }
+    if !faults.is_empty() {
+        writeln!(s, "faults in the recording (their sections are skipped):")?;
+        for f in faults {
+            writeln!(
+                s,
+                "  {} samples {}-{} ({:.2}-{:.2} m): {}",
+                f.kind, f.start_index, f.end_index, f.start_m, f.end_m, f.detail
+            )?;
+        }
+    }
+    Ok(s)
+}
