@@ -419,46 +419,67 @@ impl Deriver {
         } else {
             Detrend::None
         };
+        // Raw periodograms first: the shape-corrected conversion needs a first estimate of
+        // the whole section before it converts any segment.
+        let mut raw: Vec<(f64, usize, Vec<f64>)> = Vec::with_capacity(usable.len());
         for &(_, seg, v) in &usable {
             let x = &data.accel_mps2[seg.range.clone()];
-            let n = x.len();
             self.periodogram
                 .psd_into(x, fs, detrend, &mut self.seg_psd)
                 .map_err(|e| format!("periodogram failed: {e}"))?;
-            let df = fs / n as f64;
-            // Density per Hz -> per cycle/m: S(k) = v S(f), since f = v k.
-            match conversion {
-                Conversion::Roughness(model) => {
-                    let kernel = if settings.window_averaged_h {
-                        Some(
-                            self.kernels
-                                .entry(n)
-                                .or_insert_with(|| hann_power_kernel(n))
-                                .as_slice(),
-                        )
-                    } else {
-                        None
-                    };
+            raw.push((v, x.len(), self.seg_psd.clone()));
+        }
+        let m_inv = 1.0 / usable.len() as f64;
+        // Density per Hz -> per cycle/m: S(k) = v S(f), since f = v k.
+        match conversion {
+            Conversion::Roughness(model) => {
+                for (v, n, p) in &raw {
+                    let df = fs / *n as f64;
                     let inv = self
                         .inv_h2
-                        .entry(n)
-                        .or_insert_with(|| inverse_h2(model, n, df, kernel));
-                    for (s, g) in self.seg_psd.iter_mut().zip(inv.iter()) {
-                        *s *= v * g;
+                        .entry(*n)
+                        .or_insert_with(|| inverse_h2(model, *n, df, None));
+                    self.seg_psd.clear();
+                    self.seg_psd
+                        .extend(p.iter().zip(inv.iter()).map(|(s, g)| s * v * g));
+                    accumulate_interpolated(&self.seg_psd, df / v, &mut acc, dk);
+                }
+                if settings.window_averaged_h {
+                    // Second pass: the local log-slope of the first estimate sets the
+                    // roughness shape under the window (see `shape_corrected_inverse_h2`).
+                    let first: Vec<f64> = acc.iter().map(|a| a * m_inv).collect();
+                    let alpha = local_log_slope(&first);
+                    acc.iter_mut().for_each(|a| *a = 0.0);
+                    let mut cache: HashMap<(usize, u64), Vec<f64>> = HashMap::new();
+                    for (v, n, p) in &raw {
+                        let df = fs / *n as f64;
+                        let kernel = self
+                            .kernels
+                            .entry(*n)
+                            .or_insert_with(|| hann_power_kernel(*n));
+                        let inv = cache.entry((*n, v.to_bits())).or_insert_with(|| {
+                            shape_corrected_inverse_h2(model, *n, df, *v, kernel, &alpha, dk)
+                        });
+                        self.seg_psd.clear();
+                        self.seg_psd
+                            .extend(p.iter().zip(inv.iter()).map(|(s, g)| s * v * g));
+                        accumulate_interpolated(&self.seg_psd, df / v, &mut acc, dk);
                     }
                 }
-                Conversion::AccelerationPerWavenumber => {
-                    for s in self.seg_psd.iter_mut() {
-                        *s *= v;
-                    }
-                }
-                Conversion::AccelerationPerFrequency => {}
             }
-            let src_spacing = match conversion {
-                Conversion::AccelerationPerFrequency => df,
-                _ => df / v,
-            };
-            accumulate_interpolated(&self.seg_psd, src_spacing, &mut acc, dk);
+            Conversion::AccelerationPerWavenumber => {
+                for (v, n, p) in &raw {
+                    let df = fs / *n as f64;
+                    self.seg_psd.clear();
+                    self.seg_psd.extend(p.iter().map(|s| s * v));
+                    accumulate_interpolated(&self.seg_psd, df / v, &mut acc, dk);
+                }
+            }
+            Conversion::AccelerationPerFrequency => {
+                for (_, n, p) in &raw {
+                    accumulate_interpolated(p, fs / *n as f64, &mut acc, dk);
+                }
+            }
         }
         let m = usable.len() as f64;
         for a in acc.iter_mut() {
@@ -602,6 +623,105 @@ pub fn inverse_h2(
                 .map(|(i, (_, wt))| wt * grid[(centre - half + i as i64) as usize])
                 .sum();
             1.0 / avg
+        })
+        .collect()
+}
+
+/// Local log-log slope of a PSD on the line grid j = 1.., by least squares over the lines
+/// from j/2 to 2j (an octave each side); -2 where fewer than three positive lines are in
+/// reach, and clamped to [-5, 1] (roughness spectra fall with wavenumber; the clamp keeps a
+/// corrugation peak from giving an absurd shape).
+pub fn local_log_slope(psd: &[f64]) -> Vec<f64> {
+    let n = psd.len();
+    // Prefix sums over positive lines of 1, x = ln j, y = ln S, x^2, x y.
+    let mut pre = vec![[0.0f64; 5]; n + 1];
+    for j in 0..n {
+        let mut row = pre[j];
+        if j >= 1 && psd[j] > 0.0 && psd[j].is_finite() {
+            let x = (j as f64).ln();
+            let y = psd[j].ln();
+            row[0] += 1.0;
+            row[1] += x;
+            row[2] += y;
+            row[3] += x * x;
+            row[4] += x * y;
+        }
+        pre[j + 1] = row;
+    }
+    (0..n)
+        .map(|j| {
+            let lo = j.div_ceil(2).max(1);
+            let hi = (2 * j).min(n - 1);
+            if j == 0 || hi < lo {
+                return -2.0;
+            }
+            let s: Vec<f64> = (0..5).map(|c| pre[hi + 1][c] - pre[lo][c]).collect();
+            let den = s[0] * s[3] - s[1] * s[1];
+            if s[0] < 3.0 || den <= 1e-12 {
+                return -2.0;
+            }
+            ((s[0] * s[4] - s[1] * s[2]) / den).clamp(-5.0, 1.0)
+        })
+        .collect()
+}
+
+/// 1/|H|^2 corrected for the Hann window's leakage under a local power-law roughness shape:
+///
+/// C_k = sum_i K_i s_i / sum_i K_i |H(f_k + u_i df)|^2 s_i,  s_i = (max(|k + u_i|, k/2) / k)^a_k,
+///
+/// where (u_i, K_i) is [`hann_power_kernel`] and a_k the local log-slope of the roughness PSD
+/// at the line's wavenumber (`alpha` on the common grid j * dk). The expected periodogram
+/// of the ABA at line k is sum_i K_i |H|^2 S(f_k + u_i df) while that of the roughness
+/// itself (what a direct measurement over the same segment gives) is sum_i K_i S: for a
+/// roughness that is a power law across the window, C_k times the first is exactly the
+/// second, so the derived line is unbiased. Dividing by the point |H(f_k)|^2 (the paper's Eq. (1)
+/// literally) is biased by up to about 1 dB where |H|^2 is steep or curved on the scale of
+/// a line: the longest bands (few lines, |H|^2 ~ f^4) and the P2 peak. The power law is
+/// flattened below half the line's frequency, since no roughness spectrum keeps rising to
+/// zero wavenumber.
+pub fn shape_corrected_inverse_h2(
+    model: &railrough_dynamics::Model,
+    n: usize,
+    df: f64,
+    v: f64,
+    kernel: &[(f64, f64)],
+    alpha: &[f64],
+    dk: f64,
+) -> Vec<f64> {
+    let steps = KERNEL_STEPS as i64;
+    let half = (KERNEL_HALF_BINS * KERNEL_STEPS) as i64;
+    let lo = -half;
+    let hi = (n / 2) as i64 * steps + half;
+    let grid: Vec<f64> = (lo..=hi)
+        .map(|i| {
+            if i == 0 {
+                0.0
+            } else {
+                let f = (i as f64 / steps as f64 * df).abs();
+                model
+                    .transfer_function(2.0 * std::f64::consts::PI * f)
+                    .norm_sqr()
+            }
+        })
+        .collect();
+    let last = alpha.len().saturating_sub(1).max(1);
+    (0..=n / 2)
+        .map(|k| {
+            if k == 0 {
+                return 0.0;
+            }
+            let kf = k as f64;
+            let j = (kf * df / v / dk).round().clamp(1.0, last as f64) as usize;
+            let a = alpha.get(j).copied().unwrap_or(-2.0);
+            let base = k as i64 * steps;
+            let (mut num, mut den) = (0.0, 0.0);
+            for (i, (u, wt)) in kernel.iter().enumerate() {
+                let r = ((kf + u).abs().max(0.5 * kf)) / kf;
+                let sh = wt * (a * r.ln()).exp();
+                num += sh;
+                den += sh * grid[(base + i as i64) as usize];
+            }
+            num / den
         })
         .collect()
 }

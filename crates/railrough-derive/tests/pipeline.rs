@@ -361,3 +361,38 @@ fn streaming_gives_the_same_sections_as_a_whole_recording() {
         }
     }
 }
+
+#[test]
+fn shape_corrected_conversion_is_exact_for_a_power_law_roughness() {
+    use railrough_derive::section::{hann_power_kernel, shape_corrected_inverse_h2};
+    let model = Model::table1();
+    let (n, fs, v) = (5120usize, 25600.0, 20.0);
+    let df = fs / n as f64;
+    let dk = df / v;
+    let kernel = hann_power_kernel(n);
+    for a in [-1.0, -3.0] {
+        let alpha = vec![a; n / 2 + 1];
+        let c = shape_corrected_inverse_h2(&model, n, df, v, &kernel, &alpha, dk);
+        for k in [4usize, 5, 13, 40, 267] {
+            // Expected periodograms under the kernel, written out independently: the
+            // roughness is the power law (flattened below half the line, as the model is),
+            // the ABA is the same weighted by |H|^2.
+            let (mut rough, mut aba) = (0.0, 0.0);
+            for (u, w) in &kernel {
+                let f = (k as f64 + u) * df;
+                let s = ((k as f64 + u).abs().max(0.5 * k as f64) / k as f64).powf(a);
+                let h2 = if f == 0.0 {
+                    0.0
+                } else {
+                    model
+                        .transfer_function(2.0 * std::f64::consts::PI * f.abs())
+                        .norm_sqr()
+                };
+                rough += w * s;
+                aba += w * s * h2;
+            }
+            // Identity up to rounding of 65-term sums.
+            assert!((c[k] * aba / rough - 1.0).abs() < 1e-12, "a {a}, line {k}");
+        }
+    }
+}
