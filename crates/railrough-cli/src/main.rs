@@ -32,6 +32,9 @@ enum Commands {
     /// Rail roughness spectra for consecutive sections of track from a recording (paper
     /// Section 2.1): band levels against the ISO 3095:2013 limit, a roughness map and plots.
     Derive(commands::derive::Args),
+    /// Track foundation stiffness and damping per section from the P2 resonance in the
+    /// axle-box acceleration spectrum (paper Section 4), with the Cano et al. baseline.
+    Identify(commands::identify::Args),
     /// The vehicle-track model: P2 resonance, static track stiffness and the
     /// roughness-to-acceleration transfer function |H(f)|.
     Model(commands::model::Args),
@@ -50,6 +53,7 @@ impl Commands {
     fn run(self, ctx: &Context) -> anyhow::Result<()> {
         match self {
             Commands::Derive(args) => commands::derive::run(args, ctx),
+            Commands::Identify(args) => commands::identify::run(args, ctx),
             Commands::Model(args) => commands::model::run(args, ctx),
             Commands::Reproduce(args) => commands::reproduce::run(args, ctx),
             Commands::Separate(args) => commands::separate::run(args, ctx),

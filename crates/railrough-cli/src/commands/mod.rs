@@ -5,6 +5,7 @@
 //! unit) and `pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()>`.
 
 pub mod derive;
+pub mod identify;
 pub mod model;
 pub mod recording;
 pub mod reproduce;
