@@ -14,12 +14,17 @@ use serde::Serialize;
 /// The identification of one section.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IdentifiedSection {
+    /// Zero-based section number along the recording.
     pub index: usize,
+    /// Section start position, m.
     pub start_m: f64,
+    /// Section end position, m.
     pub end_m: f64,
-    /// Mean speed, m/s.
+    /// Mean speed over the used segments, m/s.
     pub speed_mps: f64,
+    /// Segments averaged into the spectrum.
     pub segments_used: usize,
+    /// Segments left out (faults, standing vehicle), with the reason.
     pub segments_excluded: Vec<ExcludedSegment>,
     /// The fit: foundation_stiffness (N/m^2), foundation_damping (N s/m^2), their standard
     /// errors, the window, the residual, the flags and the Cano et al. baseline.
@@ -30,7 +35,9 @@ pub struct IdentifiedSection {
     pub aba: AbaSpectrum,
 }
 
-/// Identifies one section.
+/// Identifies one section: the Welch average of its Hann periodograms per Hz on the grid
+/// j v_mean / L (Hz), then [`railrough_fit::identify`] with `model` as the starting point.
+/// `Err` carries the section as skipped, with the reason.
 pub fn identify_section(
     deriver: &mut Deriver,
     span: &SectionSpan,
@@ -83,12 +90,21 @@ pub fn identify_section(
 /// All identified sections of a recording.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Identified {
+    /// The section and segment settings used.
     pub settings: DeriveSettings,
+    /// The identified sections, in order along the track.
     pub sections: Vec<IdentifiedSection>,
+    /// Stretches not identified, with the reason (the remainder at the end included).
     pub skipped: Vec<SkippedSection>,
 }
 
-/// Identifies the track of consecutive sections of a recording, in parallel.
+/// Identifies the track of consecutive sections of a recording, in parallel (paper
+/// Section 4; use [`DeriveSettings::identification`] for the paper's 30 x 8 m).
+///
+/// `bad` lists sample runs to leave out; `start_m` is the first section's start (default:
+/// the first position); `progress(done, total)` is called after each section. `Err` when
+/// the settings are invalid, the recording is too short for one section, or no section
+/// could be identified.
 pub fn identify_recording(
     samples: &Samples<'_>,
     bad: &[BadRange],

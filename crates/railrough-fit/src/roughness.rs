@@ -58,6 +58,10 @@ pub struct RoughnessBasis {
     /// Line spacing of the spectrum, Hz (1 / segment duration): the width unit of the Hann
     /// spectral window that smooths each band step. 0 means sharp steps.
     pub line_spacing_hz: f64,
+    /// Vehicle speed, m/s, that turns the bands' wavenumber edges into frequencies (0
+    /// without a band term).
+    #[serde(default)]
+    pub speed_mps: f64,
 }
 
 /// How the one-third-octave band structure of a roughness spectrum enters the basis.
@@ -90,6 +94,7 @@ impl RoughnessBasis {
             band_edges_hz: Vec::new(),
             band_wavelengths_m: Vec::new(),
             line_spacing_hz: 0.0,
+            speed_mps: 0.0,
         })
     }
 
@@ -126,6 +131,7 @@ impl RoughnessBasis {
             basis.band_wavelengths_m.push(b.nominal_wavelength_m());
         }
         basis.line_spacing_hz = line_spacing_hz;
+        basis.speed_mps = speed_mps;
         Ok(basis)
     }
 
@@ -146,7 +152,8 @@ impl RoughnessBasis {
         false
     }
 
-    /// The basis functions at `f_hz` (Hz): x^0..x^n, then phi_b for each band.
+    /// The basis functions at `f_hz` (Hz): x^0..x^n, then the band term (one offset per band
+    /// after the first, or the step function tau).
     pub fn row(&self, f_hz: f64) -> Vec<f64> {
         let x = (f_hz / self.reference_hz).ln();
         let mut row: Vec<f64> = (0..=self.order).map(|j| x.powi(j as i32)).collect();
@@ -158,14 +165,29 @@ impl RoughnessBasis {
                 }
             }
             BandTerm::Steps => {
-                let centre: f64 = self
-                    .band_edges_hz
-                    .iter()
-                    .map(|&(lo, hi)| {
-                        self.smoothed_indicator(f_hz, lo, hi)
-                            * ((lo * hi).sqrt() / self.reference_hz).ln()
-                    })
-                    .sum();
+                // Every band the smoothing reaches from f, not only those of the fit
+                // window, so that the term can be evaluated (extrapolated) anywhere.
+                let reach = KERNEL_HALF_WIDTH * self.line_spacing_hz;
+                let lo = (f_hz - reach).max(0.5 * f_hz) / self.speed_mps;
+                let hi = (f_hz + reach) / self.speed_mps;
+                let centre: f64 = match (
+                    Band::containing_wavenumber(lo),
+                    Band::containing_wavenumber(hi),
+                ) {
+                    (Some(first), Some(last)) => (first.index..=last.index)
+                        .map(|k| {
+                            let b = Band::new(k);
+                            let (lo, hi) = (
+                                self.speed_mps * b.lower_wavenumber(),
+                                self.speed_mps * b.upper_wavenumber(),
+                            );
+                            self.smoothed_indicator(f_hz, lo, hi)
+                                * (self.speed_mps * b.centre_wavenumber() / self.reference_hz)
+                                    .ln()
+                        })
+                        .sum(),
+                    _ => x,
+                };
                 row.push(x - centre);
             }
         }
