@@ -231,16 +231,16 @@ fn rail_within_1_db_wheel_within_5_db_psd_subtraction_within_1_5_db() {
     let wheel = max_band_error_db(&r.wheel.bands, &a.wheel);
     let psd = max_band_error_db(&r.rail_psd_subtraction.bands, &a.rail);
     eprintln!("max errors: rail {rail:.2} dB, wheel {wheel:.2} dB, PSD subtraction {psd:.2} dB");
-    // The judged tolerances (issue 7, after the paper's Section 5.1); measured here 0.62,
-    // 3.31 and 1.32 dB. Over rail seeds 7-14 (wheel seed + 1000), with D = 1.1 and 1.102 m
-    // (16 cases), the rail reached 0.49-1.23 dB, beyond 1 dB in 4 cases, always in the 1 m
-    // band, where the plain derivation of the rail alone (no wheel, no separation) already
-    // reads +0.48 to +1.05 dB high; the separation's own share stayed within 0.43 dB (next
-    // test). The wheel reached 1.7-6.9 dB, beyond 5 dB in 4 cases, at 0.5-1 m where the wheel
-    // is 6-9 dB below the rail and the rail's random leak (1/N of it, in 0-4 harmonics)
-    // scatters by several dB; the paper reports the same "up to 5 dB" there. The PSD
-    // subtraction reached 0.76-2.55 dB, beyond 1.5 dB in 6 cases, in bands where the wheel
-    // exceeds the rail by 15-23 dB and the energy difference has a large variance.
+    // The judged tolerances (issue 7, after the paper's Section 5.1); measured here 0.32,
+    // 3.25 and 1.33 dB. Over rail seeds 7-14 (wheel seed + 1000), with D = 1.1 and 1.102 m
+    // (16 cases), the rail reached 0.31-1.00 dB, mostly in the 1 m band, where the plain
+    // derivation of the rail alone (no wheel, no separation) already reads +0.28 to +0.77 dB
+    // high; the separation's own share stayed within 0.44 dB (next test). The wheel reached
+    // 1.7-7.8 dB, beyond 5 dB in 3 cases, at 0.63-1 m where the wheel is 6-9 dB below the
+    // rail and the rail's random leak (1/N of it, in 0-4 harmonics) scatters by several dB;
+    // the paper reports the same "up to 5 dB" there. The PSD subtraction reached 0.73-2.52
+    // dB, beyond 1.5 dB in 6 cases, in bands where the wheel exceeds the rail by 15-23 dB
+    // and the energy difference has a large variance.
     assert!(rail < 1.0, "rail max error {rail:.2} dB");
     assert!(wheel < 5.0, "wheel max error {wheel:.2} dB");
     assert!(psd < 1.5, "PSD subtraction max error {psd:.2} dB");
@@ -269,7 +269,7 @@ fn separation_itself_adds_little_and_a_corrugated_rail_is_not_taken_for_a_wheel(
     let r0 = separate(&plain, &settings());
     let own = max_band_error_db(&r.rail.bands, &r0.combined.bands);
     eprintln!("separated rail vs the plain derivation of the rail alone: {own:.2} dB");
-    // Measured 0.43 dB (0.14-0.43 dB over the 16 cases of the first test). The leak that
+    // Measured 0.44 dB (0.19-0.44 dB over the 16 cases of the first test). The leak that
     // the comb takes from the rail is a random share with expectation 1/N: the correction
     // adds the expectation, and in the long bands, with one to four harmonics (two to eight
     // degrees of freedom), the realised share is up to about 4 times or as little as a tenth
@@ -288,7 +288,7 @@ fn separation_itself_adds_little_and_a_corrugated_rail_is_not_taken_for_a_wheel(
     assert!(pm < 1.5, "{pm}");
     let a0 = actual(&plain, &r0.rail.bands);
     let err = max_band_error_db(&r0.rail.bands, &a0.rail);
-    // The plain derivation's own error, at 0.5 m here (measured 0.50 dB; see the first test).
+    // The plain derivation's own error (see the first test).
     assert!(err < 1.0, "{err}");
 }
 
@@ -309,7 +309,7 @@ fn worn_wheel_2_mm_off_nominal_circumference_is_estimated() {
     assert!(err_mm.abs() < 0.005, "{err_mm} mm");
     let rail = max_band_error_db(&r.rail.bands, &a.rail);
     eprintln!("rail max error {rail:.2} dB");
-    // Judged tolerance; measured 0.63 dB (at 1 m, as for the exact wheel).
+    // Judged tolerance; measured 0.34 dB (at 1 m, as for the exact wheel).
     assert!(rail < 1.0, "{rail:.2} dB");
 
     // With the nominal circumference the wheel smears over the 18 revolutions and its
