@@ -182,8 +182,7 @@ impl RoughnessBasis {
                                 self.speed_mps * b.upper_wavenumber(),
                             );
                             self.smoothed_indicator(f_hz, lo, hi)
-                                * (self.speed_mps * b.centre_wavenumber() / self.reference_hz)
-                                    .ln()
+                                * (self.speed_mps * b.centre_wavenumber() / self.reference_hz).ln()
                         })
                         .sum(),
                     _ => x,

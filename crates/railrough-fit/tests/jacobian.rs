@@ -148,3 +148,48 @@ fn projected_residual_equals_the_full_residual_at_the_best_roughness() {
         assert!(dot.abs() < 1e-10, "basis {j}: r . a_j = {dot}");
     }
 }
+
+#[test]
+fn projected_jacobian_with_band_terms_matches_central_differences() {
+    use railrough_fit::{BandTerm, RoughnessBasis};
+    let truth = table1();
+    let spectrum = hann_spectrum(
+        &truth,
+        &expected_hann_periodograms(&band_step_roughness, lines().len()),
+    );
+    let (f, p): (Vec<f64>, Vec<f64>) = spectrum
+        .freq_hz
+        .iter()
+        .zip(&spectrum.psd)
+        .filter(|(&f, _)| (45.0..=255.0).contains(&f))
+        .map(|(&f, &p)| (f, p))
+        .unzip();
+    for term in [BandTerm::Steps, BandTerm::Offsets] {
+        let basis =
+            RoughnessBasis::with_bands(1, 110.0, (45.0, 255.0), SPEED_MPS, 2.5, term).unwrap();
+        let fit = LogSpectrumFit::with_basis(&truth, &f, &p, basis).unwrap();
+        let theta = [(1.2 * truth.track.k_f).ln(), (0.8 * truth.track.c_f).ln()];
+        let (r, j) = fit.residuals_and_jacobian(theta);
+        for k in 0..2 {
+            let mut up = theta;
+            let mut down = theta;
+            up[k] += H;
+            down[k] -= H;
+            let fd = (fit.residuals(up) - fit.residuals(down)) / (2.0 * H);
+            let col = j.column(k);
+            // As for the polynomial: 1e-5 of the column's largest entry.
+            let err = (&fd - col).amax();
+            assert!(
+                err < 1e-5 * col.amax(),
+                "{term:?} parameter {k}: max error {err:e}"
+            );
+        }
+        // The residual is orthogonal to every roughness basis function (normal equations of
+        // the projected-out coefficients): 1e-10 nepers, rounding in the SVD.
+        let a = fit.basis().matrix(&f);
+        for c in 0..a.ncols() {
+            let dot = a.column(c).dot(&r);
+            assert!(dot.abs() < 1e-10, "{term:?} basis {c}: r . a = {dot}");
+        }
+    }
+}
