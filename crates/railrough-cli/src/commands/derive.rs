@@ -3,17 +3,17 @@
 //! the segment's own speed, averaged, one-third-octave bands against the ISO 3095:2013
 //! limit).
 
-use crate::commands::recording::{self, FaultReport};
+use crate::commands::recording::FaultReport;
+use crate::commands::stream;
 use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
 use crate::plot::{self, HeatmapSpec, LineStyle, PlotSpec, Series};
 use anyhow::{bail, Context as _};
 use railrough_derive::{
-    derive_recording, plan_sections, subtract_wheel, BandLevel, Derivation, DeriveSettings,
-    ExcludedSegment, Narrowband, SectionResult, SkippedSection, TrackParams, TrackSource,
-    WheelSpectrum, WHEEL_SPECTRUM_KIND,
+    subtract_wheel, BandLevel, Derivation, DeriveSettings, ExcludedSegment, Narrowband,
+    SectionResult, SkippedSection, TrackParams, TrackSource, WheelSpectrum, WHEEL_SPECTRUM_KIND,
 };
 use railrough_dynamics::Model;
-use railrough_io::PositionSource;
+use railrough_io::{PositionSource, ReadOptions};
 use railrough_spectra::iso3095_2013_limit;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -39,8 +39,10 @@ Exit status:
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER_HELP)]
 pub struct Args {
-    /// Recording (CSV) with columns time_s (s), accel_mps2 (m/s^2) and position_m (m) or
-    /// speed_mps (m/s); extra columns are ignored.
+    /// Recording (CSV; Parquet when named .parquet or .pq, in builds with the `parquet`
+    /// feature) with columns time_s (s), accel_mps2 (m/s^2) and position_m (m) or
+    /// speed_mps (m/s); extra columns are ignored. Read in chunks, so its length is not
+    /// limited by memory.
     #[arg(value_name = "RECORDING.CSV")]
     pub recording: PathBuf,
 
@@ -360,8 +362,6 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         None => None,
     };
 
-    let loaded = recording::load(&args.recording, args.speed)?;
-    let samples = loaded.samples();
     let settings = DeriveSettings {
         segment_length_m: args.segment_length,
         segments: args.segments as usize,
@@ -369,39 +369,29 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         window_averaged_h: !args.point_h,
         ..DeriveSettings::default()
     };
-    let first_m = samples.position_m[0];
-    let covered_end_m = samples.covered_end_m();
-    if let Some(a) = args.start {
-        if a < first_m {
-            bail!(
-                "--start {a} m lies before the recording, which covers {first_m:.2}-{covered_end_m:.2} m"
-            );
-        }
-    }
-    let plan = plan_sections(first_m, covered_end_m, args.start, &settings)
-        .with_context(|| format!("cannot derive {}", args.recording.display()))?;
+    // Sections are derived while the recording is read (bounded memory, issue 9).
+    let opts = args
+        .speed
+        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
+    let (mut d, faults, stats) = stream::derive_streaming(
+        &args.recording,
+        &opts,
+        settings,
+        track,
+        args.start,
+        &mut stream::stderr_progress(ctx, std::time::Duration::from_secs(2)),
+    )?;
+    let (first_m, covered_end_m) = (stats.first_position_m, stats.covered_end_m);
     let start_m = args.start.unwrap_or(first_m);
     ctx.progress(format_args!(
         "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s)",
         args.recording.display(),
-        samples.time_s.len(),
-        samples.sample_rate_hz,
+        stats.rows,
+        stats.sample_rate_hz,
         covered_end_m - first_m,
         first_m,
-        loaded.rec.faults.len()
+        faults.len()
     ));
-
-    let bar = ctx.progress_bar(plan.sections.len() as u64, "deriving sections");
-    let mut d = derive_recording(
-        &samples,
-        &loaded.bad,
-        &track,
-        &settings,
-        args.start,
-        &|done, _| bar.set_position(done as u64),
-    )
-    .with_context(|| format!("cannot derive {}", args.recording.display()))?;
-    bar.finish_and_clear();
     ctx.progress(format_args!(
         "derived {} section(s), {} skipped",
         d.sections.len(),
@@ -433,7 +423,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
 
-    let faults = loaded.fault_reports();
+    let faults = stream::fault_reports(&faults);
     if args.json {
         let report = Report {
             sections: d
@@ -457,10 +447,10 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             },
             recording: RecordingJson {
                 path: args.recording.display().to_string(),
-                samples: samples.time_s.len(),
-                sample_rate_hz: samples.sample_rate_hz,
-                duration_s: loaded.rec.duration_s(),
-                position_source: position_source(loaded.rec.position_source),
+                samples: stats.rows,
+                sample_rate_hz: stats.sample_rate_hz,
+                duration_s: stats.duration_s,
+                position_source: position_source(stats.position_source),
                 first_position_m: first_m,
                 covered_end_m,
             },

@@ -11,6 +11,7 @@ pub mod recording;
 pub mod reproduce;
 pub mod separate;
 pub mod simulate;
+pub mod stream;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};

@@ -1,0 +1,371 @@
+//! Streaming derivation for `railrough derive`: the recording (CSV or Parquet, by extension)
+//! is read in chunks and each section is derived as soon as its samples and faults are
+//! complete, so memory stays bounded by a few sections and a chunk whatever the recording's
+//! length (issue 9). The result is the whole-file loader's ([`super::recording::load`] then
+//! `derive_recording`): positions are clamped to the furthest point reached and faults
+//! become the same excluded runs.
+
+use anyhow::Context as _;
+use railrough_derive::{BadRange, Derivation, DeriveSettings, StreamDeriver, TrackSource};
+use railrough_io::{
+    Fault, FaultKind, PositionSource, ReadOptions, RecordingFormat, RecordingReader,
+};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use super::recording::FaultReport;
+use super::Context;
+
+/// Rows read per chunk: 64 Ki rows are 2 MiB of samples, small next to a section's buffer
+/// at high rates and large enough that per-chunk work (fault hand-over, section readiness)
+/// costs nothing to speak of.
+pub const CHUNK_ROWS: usize = 1 << 16;
+
+/// What a streamed derivation read and held.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamStats {
+    /// Data rows read.
+    pub rows: usize,
+    /// Chunks read.
+    pub chunks: usize,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Time from the first to the last sample, s.
+    pub duration_s: f64,
+    /// Where positions came from.
+    pub position_source: PositionSource,
+    /// Format the recording was read as.
+    pub format: RecordingFormat,
+    /// Position of the first sample, m.
+    pub first_position_m: f64,
+    /// End of the covered track: the last (clamped) position plus one sample interval of
+    /// travel, m.
+    pub covered_end_m: f64,
+    /// Most samples the deriver held at once (the memory bound, in samples).
+    pub peak_buffered_samples: usize,
+}
+
+/// Where a streamed derivation has got to, for progress messages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Rows read so far.
+    pub rows: usize,
+    /// Time of the last row read, s from the first sample.
+    pub elapsed_recording_s: f64,
+    /// Position of the last row read, m.
+    pub position_m: f64,
+    /// Sections derived or skipped so far.
+    pub sections: usize,
+}
+
+/// The excluded run of samples for a fault, as the whole-file loader makes it: a gap's two
+/// neighbouring samples are kept but no segment may span the gap, so both are marked.
+pub fn bad_range(f: &Fault) -> BadRange {
+    BadRange {
+        range: match f.kind {
+            FaultKind::Gap => f.start_index..(f.end_index.max(f.start_index + 2)),
+            _ => f.start_index..f.end_index,
+        },
+        reason: format!("{}: {}", f.kind.name(), f.detail),
+    }
+}
+
+/// Faults as the JSON output reports them.
+pub fn fault_reports(faults: &[Fault]) -> Vec<FaultReport> {
+    faults
+        .iter()
+        .map(|f| FaultReport {
+            kind: f.kind.name(),
+            start_index: f.start_index,
+            end_index: f.end_index,
+            start_m: f.start_m,
+            end_m: f.end_m,
+            detail: f.detail.clone(),
+        })
+        .collect()
+}
+
+/// Derives roughness spectra from the recording at `path` while reading it.
+///
+/// Reads chunks of [`CHUNK_ROWS`] rows; clamps positions that go back (reversing faults) to
+/// the furthest point reached, carried across chunks; hands each chunk's faults to the
+/// deriver as excluded runs with the chunk's settled index. `progress` is called after each
+/// chunk. Returns the derivation, every fault (ordered by start index, as a whole read
+/// orders them) and what was read.
+///
+/// Errors: reading errors say "cannot use recording <path>", derivation errors (no section
+/// fits, none usable, a start before the recording) "cannot derive <path>".
+pub fn derive_streaming(
+    path: &Path,
+    opts: &ReadOptions,
+    settings: DeriveSettings,
+    track: TrackSource,
+    start_m: Option<f64>,
+    progress: &mut dyn FnMut(&Progress),
+) -> anyhow::Result<(Derivation, Vec<Fault>, StreamStats)> {
+    derive_chunked(path, opts, settings, track, start_m, progress, CHUNK_ROWS)
+}
+
+/// [`derive_streaming`] with chunks of `chunk_rows` rows.
+fn derive_chunked(
+    path: &Path,
+    opts: &ReadOptions,
+    settings: DeriveSettings,
+    track: TrackSource,
+    start_m: Option<f64>,
+    progress: &mut dyn FnMut(&Progress),
+    chunk_rows: usize,
+) -> anyhow::Result<(Derivation, Vec<Fault>, StreamStats)> {
+    let read_ctx = || format!("cannot use recording {}", path.display());
+    let derive_ctx = || format!("cannot derive {}", path.display());
+    let mut reader = RecordingReader::open(path, opts).with_context(read_ctx)?;
+    let sample_rate_hz = reader.sample_rate_hz();
+    let mut deriver =
+        StreamDeriver::new(settings, track, start_m, sample_rate_hz).with_context(derive_ctx)?;
+    let mut faults: Vec<Fault> = Vec::new();
+    let mut furthest = f64::NEG_INFINITY;
+    let (mut first_t, mut last_t) = (f64::NAN, f64::NAN);
+    let mut first_x = f64::NAN;
+    // The last two (clamped) positions, for the covered end.
+    let (mut prev_x, mut last_x) = (f64::NAN, f64::NAN);
+    let (mut rows, mut chunks, mut sections) = (0, 0, 0);
+    while let Some(mut chunk) = reader.next_chunk(chunk_rows).with_context(read_ctx)? {
+        for x in chunk.position_m.iter_mut() {
+            if *x < furthest {
+                *x = furthest;
+            } else {
+                furthest = *x;
+            }
+        }
+        let n = chunk.len();
+        if rows == 0 && n > 0 {
+            first_t = chunk.time_s[0];
+            first_x = chunk.position_m[0];
+            if let Some(a) = start_m {
+                if a < first_x {
+                    anyhow::bail!(
+                        "--start {a} m lies before the recording, which starts at {first_x:.2} m"
+                    );
+                }
+            }
+        }
+        // The last chunk may hold no rows, only the faults still open at the end.
+        if n > 0 {
+            last_t = chunk.time_s[n - 1];
+            prev_x = if n >= 2 {
+                chunk.position_m[n - 2]
+            } else {
+                last_x
+            };
+            last_x = chunk.position_m[n - 1];
+        }
+        rows += n;
+        chunks += 1;
+        let bad: Vec<BadRange> = chunk.faults.iter().map(bad_range).collect();
+        faults.append(&mut chunk.faults);
+        sections += deriver
+            .push(
+                &chunk.time_s,
+                &chunk.accel_mps2,
+                &chunk.position_m,
+                bad,
+                chunk.settled_end,
+            )
+            .with_context(derive_ctx)?;
+        progress(&Progress {
+            rows,
+            elapsed_recording_s: last_t - first_t,
+            position_m: last_x,
+            sections,
+        });
+    }
+    faults.sort_by_key(|f| (f.start_index, f.end_index, f.kind));
+    let peak_buffered_samples = deriver.peak_buffered;
+    let derivation = deriver.finish().with_context(derive_ctx)?;
+    let covered_end_m = if rows >= 2 {
+        last_x + (last_x - prev_x)
+    } else {
+        last_x
+    };
+    let stats = StreamStats {
+        rows,
+        chunks,
+        sample_rate_hz,
+        duration_s: last_t - first_t,
+        position_source: reader.position_source(),
+        format: RecordingFormat::from_path(path),
+        first_position_m: first_x,
+        covered_end_m,
+        peak_buffered_samples,
+    };
+    Ok((derivation, faults, stats))
+}
+
+/// A progress callback that prints a line on standard error at most every `every`
+/// (nothing when quiet): rows, recording time and track read, sections done.
+pub fn stderr_progress(ctx: &Context, every: Duration) -> impl FnMut(&Progress) + '_ {
+    let mut last = Instant::now();
+    move |p: &Progress| {
+        if last.elapsed() >= every {
+            last = Instant::now();
+            ctx.progress(format_args!(
+                "  read {:.1} M rows ({:.0} s of recording, {:.0} m of track), {} section(s) done",
+                p.rows as f64 / 1e6,
+                p.elapsed_recording_s,
+                p.position_m,
+                p.sections
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::commands::recording;
+    use railrough_derive::derive_recording;
+    use railrough_dynamics::Model;
+
+    /// A recording at 25.6 kHz, 20 m/s, with every fault kind (a dropout, NaNs, a clipped
+    /// run, a stop, a reversing run), long enough for several sections.
+    fn faulty_csv(path: &Path) {
+        let fs = 25_600.0;
+        let n = 5 * 62 * 1280 + 40_000;
+        let mut s = String::from("time_s,accel_mps2,position_m\n");
+        let (mut x, mut k) = (0.0f64, 0usize);
+        for i in 0..n {
+            if i == 30_000 {
+                k += 40;
+                x += 40.0 * 20.0 / fs;
+            }
+            let v = if (120_000..130_000).contains(&i) {
+                0.0
+            } else {
+                20.0
+            };
+            if i > 0 {
+                x += v / fs;
+            }
+            let pos = if (200_000..200_300).contains(&i) {
+                x - 0.2
+            } else {
+                x
+            };
+            let a = match i {
+                60_000..=60_099 => f64::NAN,
+                90_000..=90_499 => 30.0,
+                _ => (i as f64 * 0.71).sin() * 3.0 + (i as f64 * 0.013).cos(),
+            };
+            s.push_str(&format!("{},{a},{pos}\n", k as f64 / fs));
+            k += 1;
+        }
+        std::fs::write(path, s).unwrap();
+    }
+
+    #[test]
+    fn streaming_gives_the_whole_file_derivation_and_faults() {
+        let dir = std::env::temp_dir().join(format!("railrough-stream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("faulty.csv");
+        faulty_csv(&path);
+        let track = TrackSource::Fixed(Model::table1());
+        let settings = DeriveSettings::default();
+
+        let loaded = recording::load(&path, None).unwrap();
+        let kinds: Vec<&str> = loaded.rec.faults.iter().map(|f| f.kind.name()).collect();
+        for k in ["gap", "nonfinite", "clipped", "stopped", "reversing"] {
+            assert!(kinds.contains(&k), "{k} missing from {kinds:?}");
+        }
+        let whole = derive_recording(
+            &loaded.samples(),
+            &loaded.bad,
+            &track,
+            &settings,
+            None,
+            &|_, _| {},
+        )
+        .unwrap();
+        assert!(!whole.skipped.is_empty() && whole.sections.len() >= 3);
+        assert!(whole
+            .sections
+            .iter()
+            .any(|s| !s.segments_excluded.is_empty()));
+        let whole_json = serde_json::to_string(&whole).unwrap();
+        let whole_faults = serde_json::to_string(&loaded.fault_reports()).unwrap();
+
+        // Chunks smaller than a section, not aligned with anything, and the default.
+        for chunk in [4093, 50_000, CHUNK_ROWS] {
+            let mut calls = 0;
+            let (d, faults, stats) = derive_chunked(
+                &path,
+                &ReadOptions::default(),
+                settings,
+                track.clone(),
+                None,
+                &mut |_| calls += 1,
+                chunk,
+            )
+            .unwrap();
+            // Same samples, same arithmetic in the same order: the documents are identical.
+            assert_eq!(
+                serde_json::to_string(&d).unwrap(),
+                whole_json,
+                "chunk {chunk}"
+            );
+            assert_eq!(
+                serde_json::to_string(&fault_reports(&faults)).unwrap(),
+                whole_faults
+            );
+            assert_eq!(stats.rows, loaded.rec.len());
+            assert_eq!(calls, stats.chunks);
+            assert_eq!(
+                stats.covered_end_m.to_bits(),
+                loaded.samples().covered_end_m().to_bits()
+            );
+            assert_eq!(
+                stats.duration_s.to_bits(),
+                loaded.rec.duration_s().to_bits()
+            );
+            // Bounded: a section (62 m at 20 m/s is 79 360 samples) and a chunk, with room
+            // for the section that follows.
+            assert!(
+                stats.peak_buffered_samples < 2 * 79_360 + chunk,
+                "chunk {chunk}: {}",
+                stats.peak_buffered_samples
+            );
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_start_before_the_recording_is_an_error_naming_it() {
+        let dir = std::env::temp_dir().join(format!("railrough-stream-s-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("short.csv");
+        let mut s = String::from("time_s,accel_mps2,position_m\n");
+        for i in 0..3000 {
+            s.push_str(&format!(
+                "{},{},{}\n",
+                i as f64 / 1000.0,
+                (i as f64).sin(),
+                10.0 + i as f64 / 100.0
+            ));
+        }
+        std::fs::write(&path, s).unwrap();
+        let e = derive_streaming(
+            &path,
+            &ReadOptions::default(),
+            DeriveSettings::default(),
+            TrackSource::Fixed(Model::table1()),
+            Some(5.0),
+            &mut |_| {},
+        )
+        .unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(
+            msg.contains("--start 5 m lies before the recording") && msg.contains("10.00"),
+            "{msg}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
