@@ -279,10 +279,11 @@ fn wrong_wheel_mass_is_compensated_by_the_identified_foundation() {
              {worst_id:.2} dB, rms {rms_id:.2} dB; with the true foundation: worst \
              {worst_true:.2} dB, rms {rms_true:.2} dB"
         );
-        // Measured: identified worst 0.87-1.15 dB (rms 0.47-0.67 dB), true 3.21-3.44 dB
-        // (rms 1.66-1.78 dB), with |H|^2 taken at each line; dividing by |H|^2 averaged under
-        // the Hann kernel instead gave 1.56 dB against 3.08 dB for seed 1. The issue asks for
-        // closer; require the identified foundation to cut both errors by 30 % at least.
+        // Measured (Eq. (1) with |H|^2 averaged under the Hann kernel, derive's default):
+        // identified worst 1.01-1.40 dB (rms 0.47-0.72 dB), true 3.01-3.23 dB (rms
+        // 1.68-1.79 dB); with |H|^2 taken at each line it was 0.87-1.15 dB against
+        // 3.21-3.44 dB. The issue asks for closer; require the identified foundation to cut
+        // both errors by 30 % at least.
         assert!(
             worst_id < 0.7 * worst_true && rms_id < 0.7 * rms_true,
             "seed {seed}: identified {worst_id:.2}/{rms_id:.2} dB, true \
