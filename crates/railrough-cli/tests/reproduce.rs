@@ -23,7 +23,10 @@ fn reproduce_meets_the_papers_results_and_writes_its_figures() {
     assert!(out.status.success(), "reproduce failed: {stderr}");
     assert!(!stderr.contains("panicked"));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("paper") && stdout.contains("ours"), "{stdout}");
+    assert!(
+        stdout.contains("paper") && stdout.contains("ours"),
+        "{stdout}"
+    );
 
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
     let s: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
@@ -39,9 +42,21 @@ fn reproduce_meets_the_papers_results_and_writes_its_figures() {
     }
     let kf = number(&s, &["table2", "actual_mw", "foundation_stiffness"]);
     assert!((kf / 77.0e6 - 1.0).abs() <= 0.05, "identified k'f {kf}");
-    let true_f = number(&s, &["fig2b", "long_wave_error_db_mw_plus20_true_foundation"]);
-    let ident_f = number(&s, &["fig2b", "long_wave_error_db_mw_plus20_identified_foundation"]);
-    assert!(ident_f < true_f, "identified {ident_f} dB vs true {true_f} dB");
+    let true_f = number(
+        &s,
+        &["fig2b", "long_wave_error_db_mw_plus20_true_foundation"],
+    );
+    let ident_f = number(
+        &s,
+        &[
+            "fig2b",
+            "long_wave_error_db_mw_plus20_identified_foundation",
+        ],
+    );
+    assert!(
+        ident_f < true_f,
+        "identified {ident_f} dB vs true {true_f} dB"
+    );
     let id_err = number(&s, &["fig2b", "max_error_db_identified"]);
     assert!(id_err <= 1.0, "identified-parameter error {id_err} dB");
     let rail = number(&s, &["fig3", "rail_max_error_db"]);
