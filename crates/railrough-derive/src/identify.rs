@@ -4,7 +4,9 @@
 
 use crate::error::DeriveError;
 use crate::plan::{plan_sections, DeriveSettings, SectionSpan, SkippedSection};
-use crate::section::{relative_bad, BadRange, Conversion, Deriver, ExcludedSegment, Samples};
+use crate::section::{
+    check_recording, run_sections, BadRange, Conversion, Deriver, ExcludedSegment, Samples,
+};
 use railrough_dynamics::Model;
 use railrough_fit::{
     identify, AbaSpectrum, Identification, IdentifySettings, HANN_LINE_CORRELATION,
@@ -114,43 +116,17 @@ pub fn identify_recording(
     start_m: Option<f64>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Identified, DeriveError> {
-    use rayon::prelude::*;
-    samples.check()?;
+    check_recording(samples)?;
     let plan = plan_sections(
         samples.position_m[0],
         samples.covered_end_m(),
         start_m,
         settings,
     )?;
-    let total = plan.sections.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let outcomes: Vec<Result<IdentifiedSection, SkippedSection>> = plan
-        .sections
-        .par_iter()
-        .map_init(Deriver::new, |d, span| {
-            let (offset, data) = samples.between(span.start_m, span.end_m);
-            let local_bad = relative_bad(bad, offset, data.position_m.len());
-            let out = identify_section(d, span, &data, &local_bad, model, settings, fit);
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(n, total);
-            out
-        })
-        .collect();
-    let mut sections = Vec::new();
-    let mut skipped = Vec::new();
-    for o in outcomes {
-        match o {
-            Ok(s) => sections.push(s),
-            Err(s) => skipped.push(s),
-        }
-    }
-    skipped.extend(plan.remainder);
-    if sections.is_empty() {
-        let reasons: Vec<String> = skipped.iter().map(|s| s.reason.clone()).collect();
-        return Err(DeriveError::NoUsableSection {
-            reason: reasons.join("; "),
-        });
-    }
+    let (sections, skipped) =
+        run_sections(samples, bad, plan, 0.0, progress, |d, span, data, bad| {
+            identify_section(d, span, data, bad, model, settings, fit)
+        })?;
     Ok(Identified {
         settings: *settings,
         sections,

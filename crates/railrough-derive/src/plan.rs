@@ -161,8 +161,8 @@ pub fn plan_sections(
         });
     }
     let available = covered_end_m - start;
-    let count = ((available + slack) / len).floor().max(0.0) as usize;
-    if count == 0 {
+    let (sections, tail) = consecutive_spans(start, covered_end_m, len, slack);
+    if sections.is_empty() {
         return Err(DeriveError::TooShort {
             start_m: start,
             available_m: available.max(0.0),
@@ -172,16 +172,7 @@ pub fn plan_sections(
             overlap_pct: settings.overlap * 100.0,
         });
     }
-    let sections: Vec<SectionSpan> = (0..count)
-        .map(|i| SectionSpan {
-            index: i,
-            start_m: start + i as f64 * len,
-            end_m: start + (i + 1) as f64 * len,
-        })
-        .collect();
-    let tail_start = start + count as f64 * len;
-    let tail = covered_end_m - tail_start;
-    let remainder = (tail > slack).then(|| SkippedSection {
+    let remainder = tail.map(|(tail_start, tail)| SkippedSection {
         start_m: tail_start,
         end_m: covered_end_m,
         length_m: tail,
@@ -196,4 +187,26 @@ pub fn plan_sections(
         sections,
         remainder,
     })
+}
+
+/// As many consecutive spans of `len` metres from `start` as fit before `covered_end` (with
+/// `slack` for rounding), and the remainder after them as (start, length) when it is longer
+/// than the slack.
+pub(crate) fn consecutive_spans(
+    start: f64,
+    covered_end: f64,
+    len: f64,
+    slack: f64,
+) -> (Vec<SectionSpan>, Option<(f64, f64)>) {
+    let count = ((covered_end - start + slack) / len).floor().max(0.0) as usize;
+    let spans = (0..count)
+        .map(|i| SectionSpan {
+            index: i,
+            start_m: start + i as f64 * len,
+            end_m: start + (i + 1) as f64 * len,
+        })
+        .collect();
+    let tail_start = start + count as f64 * len;
+    let tail = covered_end - tail_start;
+    (spans, (tail > slack).then_some((tail_start, tail)))
 }

@@ -2,7 +2,7 @@
 //! one-third-octave bands and the ISO 3095 limit.
 
 use crate::error::DeriveError;
-use crate::plan::{plan_sections, DeriveSettings, SectionSpan, SkippedSection};
+use crate::plan::{plan_sections, DeriveSettings, SectionPlan, SectionSpan, SkippedSection};
 use railrough_dynamics::Model;
 use railrough_signal::{distance_segments, Detrend, Periodogram, Segment};
 use railrough_spectra::{band_levels, iso3095_2013_limit, resolved_bands, Band, BandSpectrum};
@@ -868,54 +868,84 @@ pub fn derive_recording(
     start_m: Option<f64>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Derivation, DeriveError> {
-    use rayon::prelude::*;
-    samples.check()?;
-    if samples.position_m.len() < 2 {
-        return Err(DeriveError::NoUsableSection {
-            reason: "the recording has fewer than 2 samples".into(),
-        });
-    }
+    check_recording(samples)?;
     let plan = plan_sections(
         samples.position_m[0],
         samples.covered_end_m(),
         start_m,
         settings,
     )?;
-    let total = plan.sections.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let outcomes: Vec<SectionOutcome> = plan
-        .sections
-        .par_iter()
-        .map_init(Deriver::new, |d, span| {
-            let (offset, data) = samples.between(span.start_m, span.end_m);
-            let local_bad = relative_bad(bad, offset, data.position_m.len());
+    let (sections, skipped) =
+        run_sections(samples, bad, plan, 0.0, progress, |d, span, data, bad| {
             let (model, source) = track.model_for(span.start_m, span.end_m);
-            let out = d.derive_section(span, &data, &local_bad, &model, source, settings);
-            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(n, total);
-            out
-        })
-        .collect();
-    let mut sections = Vec::new();
-    let mut skipped = Vec::new();
-    for o in outcomes {
-        match o {
-            SectionOutcome::Derived(s) => sections.push(*s),
-            SectionOutcome::Skipped(s) => skipped.push(s),
-        }
-    }
-    skipped.extend(plan.remainder);
-    if sections.is_empty() {
-        let reasons: Vec<String> = skipped.iter().map(|s| s.reason.clone()).collect();
-        return Err(DeriveError::NoUsableSection {
-            reason: reasons.join("; "),
-        });
-    }
+            match d.derive_section(span, data, bad, &model, source, settings) {
+                SectionOutcome::Derived(s) => Ok(*s),
+                SectionOutcome::Skipped(s) => Err(s),
+            }
+        })?;
     Ok(Derivation {
         settings: *settings,
         sections,
         skipped,
     })
+}
+
+/// The checks every recording-level driver makes before planning.
+pub(crate) fn check_recording(samples: &Samples<'_>) -> Result<(), DeriveError> {
+    samples.check()?;
+    if samples.position_m.len() < 2 {
+        return Err(DeriveError::NoUsableSection {
+            reason: "the recording has fewer than 2 samples".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Runs `f` on every planned section in parallel (one [`Deriver`] per worker), each with
+/// its samples widened by `margin_m` on both sides and its bad runs made relative;
+/// `progress(done, total)` after each. Returns the results and the skipped sections (the
+/// plan's remainder last), or [`DeriveError::NoUsableSection`] with every reason when not
+/// one section succeeded.
+pub(crate) fn run_sections<T: Send>(
+    samples: &Samples<'_>,
+    bad: &[BadRange],
+    plan: SectionPlan,
+    margin_m: f64,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    f: impl Fn(&mut Deriver, &SectionSpan, &Samples<'_>, &[BadRange]) -> Result<T, SkippedSection>
+        + Sync,
+) -> Result<(Vec<T>, Vec<SkippedSection>), DeriveError> {
+    use rayon::prelude::*;
+    let total = plan.sections.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let outcomes: Vec<Result<T, SkippedSection>> = plan
+        .sections
+        .par_iter()
+        .map_init(Deriver::new, |d, span| {
+            let (offset, data) = samples.between(span.start_m - margin_m, span.end_m + margin_m);
+            let local_bad = relative_bad(bad, offset, data.position_m.len());
+            let out = f(d, span, &data, &local_bad);
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n, total);
+            out
+        })
+        .collect();
+    let mut results = Vec::new();
+    let mut skipped = Vec::new();
+    for o in outcomes {
+        match o {
+            Ok(s) => results.push(s),
+            Err(s) => skipped.push(s),
+        }
+    }
+    skipped.extend(plan.remainder);
+    if results.is_empty() {
+        let reasons: Vec<String> = skipped.iter().map(|s| s.reason.clone()).collect();
+        return Err(DeriveError::NoUsableSection {
+            reason: reasons.join("; "),
+        });
+    }
+    Ok((results, skipped))
 }
 
 /// Bad ranges shifted to a slice that starts at `offset` and has `len` samples.

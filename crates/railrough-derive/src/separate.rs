@@ -64,9 +64,10 @@
 //! the extraction of periodic waveforms by time domain averaging", MSSP 1 (1987) 83-95.
 
 use crate::error::DeriveError;
-use crate::plan::{DeriveSettings, SectionPlan, SectionSpan, SkippedSection};
+use crate::plan::{consecutive_spans, DeriveSettings, SectionPlan, SectionSpan, SkippedSection};
 use crate::section::{
-    relative_bad, section_bands, BadRange, BandLevel, Conversion, Deriver, Samples, SectionAverage,
+    check_recording, run_sections, section_bands, BadRange, BandLevel, Conversion, Deriver,
+    Samples, SectionAverage,
 };
 use crate::wheel::{WheelBand, WheelSpectrum, WHEEL_SPECTRUM_KIND};
 use railrough_dynamics::Model;
@@ -1062,8 +1063,8 @@ pub fn plan_separation(
         });
     }
     let available = covered_end_m - start;
-    let count = ((available + slack) / len).floor().max(0.0) as usize;
-    if count == 0 {
+    let (sections, tail) = consecutive_spans(start, covered_end_m, len, slack);
+    if sections.is_empty() {
         let search = if sep.estimate_circumference {
             format!(
                 ", +{:.1} % for the circumference search",
@@ -1083,16 +1084,7 @@ pub fn plan_separation(
             ),
         });
     }
-    let sections = (0..count)
-        .map(|i| SectionSpan {
-            index: i,
-            start_m: start + i as f64 * len,
-            end_m: start + (i + 1) as f64 * len,
-        })
-        .collect();
-    let tail_start = start + count as f64 * len;
-    let tail = covered_end_m - tail_start;
-    let remainder = (tail > slack).then(|| SkippedSection {
+    let remainder = tail.map(|(tail_start, tail)| SkippedSection {
         start_m: tail_start,
         end_m: covered_end_m,
         length_m: tail,
@@ -1121,12 +1113,7 @@ pub fn separate_recording(
     start_m: Option<f64>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Separation, DeriveError> {
-    samples.check()?;
-    if samples.position_m.len() < 2 {
-        return Err(DeriveError::NoUsableSection {
-            reason: "the recording has fewer than 2 samples".into(),
-        });
-    }
+    check_recording(samples)?;
     let plan = plan_separation(
         samples.position_m[0],
         samples.covered_end_m(),
@@ -1138,35 +1125,14 @@ pub fn separate_recording(
     let h = (samples.position_m[n - 1] - samples.position_m[0]) / (n - 1) as f64;
     // Two kernel widths of margin keep the interpolation accurate at the section ends.
     let margin = 2.0 * KERNEL_HALF_WIDTH as f64 * h;
-    let total = plan.sections.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let outcomes: Vec<Result<SeparatedSection, SkippedSection>> = plan
-        .sections
-        .par_iter()
-        .map_init(Deriver::new, |d, span| {
-            let (offset, data) = samples.between(span.start_m - margin, span.end_m + margin);
-            let local_bad = relative_bad(bad, offset, data.position_m.len());
-            let out = separate_section(d, span, &data, &local_bad, model, settings, sep);
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(k, total);
-            out
-        })
-        .collect();
-    let mut sections = Vec::new();
-    let mut skipped = Vec::new();
-    for o in outcomes {
-        match o {
-            Ok(s) => sections.push(s),
-            Err(s) => skipped.push(s),
-        }
-    }
-    skipped.extend(plan.remainder);
-    if sections.is_empty() {
-        let reasons: Vec<String> = skipped.iter().map(|s| s.reason.clone()).collect();
-        return Err(DeriveError::NoUsableSection {
-            reason: reasons.join("; "),
-        });
-    }
+    let (sections, skipped) = run_sections(
+        samples,
+        bad,
+        plan,
+        margin,
+        progress,
+        |d, span, data, bad| separate_section(d, span, data, bad, model, settings, sep),
+    )?;
     Ok(Separation {
         settings: *settings,
         separate: *sep,
