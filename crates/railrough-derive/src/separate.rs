@@ -761,8 +761,8 @@ fn continuum_leak(
 
 /// A band whose clamped energy subtraction leaves nothing (every line of the combined PSD at
 /// or below the wheel's) gets this many dB below the combined level instead of minus
-/// infinity, and is flagged. Lower than [`crate::wheel::SUBTRACTION_FLOOR_DB`] because a wheel can exceed
-/// the rail by more than 20 dB (23 dB in the 31.5 mm band for CNOSSOS cast iron + 8 dB on
+/// infinity, and is flagged. Deep (as [`crate::wheel::SUBTRACTION_FLOOR_DB`]) because a wheel can
+/// exceed the rail by more than 20 dB (23 dB in the 31.5 mm band for CNOSSOS cast iron + 8 dB on
 /// the ISO limit) and such a band must not be floored.
 pub const PSD_SUBTRACTION_FLOOR_DB: f64 = 40.0;
 

@@ -38,7 +38,7 @@ pub struct WheelSpectrum {
 
 /// A band whose wheel energy is at least the combined energy gets this many dB below the
 /// combined level instead of minus infinity, and is flagged.
-pub const SUBTRACTION_FLOOR_DB: f64 = 20.0;
+pub const SUBTRACTION_FLOOR_DB: f64 = 40.0;
 
 /// Result of subtracting a wheel spectrum from one band.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

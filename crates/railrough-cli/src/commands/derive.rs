@@ -211,7 +211,7 @@ struct BandJson {
     /// such band), dB re 1 um.
     #[serde(skip_serializing_if = "Option::is_none")]
     wheel_level_db: Option<Option<f64>>,
-    /// With --wheel-spectrum: the wheel dominated the band and level_db is a floor 20 dB
+    /// With --wheel-spectrum: the wheel dominated the band and level_db is a floor 40 dB
     /// below the combined level.
     #[serde(skip_serializing_if = "Option::is_none")]
     wheel_floored: Option<bool>,
