@@ -3,9 +3,12 @@
 //! the segment's own speed, averaged, one-third-octave bands against the ISO 3095:2013
 //! limit).
 
+use crate::commands::common_args::RecordingArgs;
 use crate::commands::recording::FaultReport;
 use crate::commands::stream;
-use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
+use crate::commands::{
+    model::load_model, overlap_fraction, positive_f64, print_json, print_stdout, Context,
+};
 use crate::plot::{self, HeatmapSpec, LineStyle, PlotSpec, Series};
 use anyhow::{bail, Context as _};
 use railrough_derive::{
@@ -35,24 +38,19 @@ Exit status:
      no section usable, or an output file that cannot be written
   2  usage error (unknown option, missing or malformed value)";
 
+/// derive reads any file format and length, so its recording help says more than the shared one.
+const RECORDING_HELP: &str = "Recording (CSV; Parquet when named .parquet or .pq, in builds \
+with the `parquet` feature) with columns time_s (s), accel_mps2 (m/s^2) and position_m (m) or \
+speed_mps (m/s); extra columns are ignored. Read in chunks, so its length is not limited by \
+memory";
+
 /// Options of `railrough derive`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER_HELP)]
+#[command(mut_arg("recording", |a| a.help(RECORDING_HELP)))]
 pub struct Args {
-    /// Recording (CSV; Parquet when named .parquet or .pq, in builds with the `parquet`
-    /// feature) with columns time_s (s), accel_mps2 (m/s^2) and position_m (m) or
-    /// speed_mps (m/s); extra columns are ignored. Read in chunks, so its length is not
-    /// limited by memory.
-    #[arg(value_name = "RECORDING.CSV")]
-    pub recording: PathBuf,
-
-    /// Model file (TOML) with [vehicle] and [track] tables, SI units.
-    #[arg(long, value_name = "PATH")]
-    pub model: PathBuf,
-
-    /// Constant train speed in m/s, for a recording with neither position_m nor speed_mps.
-    #[arg(long, value_name = "M/S", value_parser = positive_f64, allow_negative_numbers = true)]
-    pub speed: Option<f64>,
+    #[command(flatten)]
+    pub input: RecordingArgs,
 
     /// Segment length in m; wavelengths up to a quarter of it are reported (EN 15610).
     #[arg(long, value_name = "M", default_value = "4", value_parser = positive_f64,
@@ -69,11 +67,6 @@ pub struct Args {
     #[arg(long, value_name = "FRACTION", default_value = "0.5", value_parser = overlap_fraction,
           allow_negative_numbers = true)]
     pub overlap: f64,
-
-    /// Start of the first section, m of track position (default: the first sample's
-    /// position).
-    #[arg(long, value_name = "M", value_parser = finite_f64, allow_negative_numbers = true)]
-    pub start: Option<f64>,
 
     /// Track foundation per section from `railrough identify --json` output (JSON with
     /// sections of start_m and end_m in m, foundation_stiffness in N/m^2,
@@ -114,34 +107,6 @@ pub struct Args {
     /// or two lines).
     #[arg(long)]
     pub point_h: bool,
-}
-
-/// clap value parser: any finite number.
-fn finite_f64(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("{v} is not allowed: the value must be finite"))
-    }
-}
-
-/// clap value parser: a segment overlap fraction in [0, 0.95).
-fn overlap_fraction(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
-    if (0.0..0.95).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!(
-            "{v} is not allowed: the overlap is a fraction in [0, 0.95), e.g. 0.5 for 50 %"
-        ))
-    }
 }
 
 /// The JSON document of `railrough derive --json`.
@@ -329,7 +294,7 @@ struct WheelBands {
 
 /// Runs `railrough derive`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
-    let model = load_model(&args.model)?;
+    let model = load_model(&args.input.model)?;
     let (track, track_file) = match &args.track {
         Some(p) => {
             let stretches = read_track_file(p)?;
@@ -371,21 +336,22 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     };
     // Sections are derived while the recording is read (bounded memory, issue 9).
     let opts = args
+        .input
         .speed
         .map_or_else(ReadOptions::default, ReadOptions::with_speed);
     let (mut d, faults, stats) = stream::derive_streaming(
-        &args.recording,
+        &args.input.recording,
         &opts,
         settings,
         track,
-        args.start,
+        args.input.start,
         &mut stream::stderr_progress(ctx, std::time::Duration::from_secs(2)),
     )?;
     let (first_m, covered_end_m) = (stats.first_position_m, stats.covered_end_m);
-    let start_m = args.start.unwrap_or(first_m);
+    let start_m = args.input.start.unwrap_or(first_m);
     ctx.progress(format_args!(
         "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s)",
-        args.recording.display(),
+        args.input.recording.display(),
         stats.rows,
         stats.sample_rate_hz,
         covered_end_m - first_m,
@@ -446,7 +412,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
                 window_averaged_h: settings.window_averaged_h,
             },
             recording: RecordingJson {
-                path: args.recording.display().to_string(),
+                path: args.input.recording.display().to_string(),
                 samples: stats.rows,
                 sample_rate_hz: stats.sample_rate_hz,
                 duration_s: stats.duration_s,
@@ -454,7 +420,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
                 first_position_m: first_m,
                 covered_end_m,
             },
-            model: ModelJson::new(&args.model, &model),
+            model: ModelJson::new(&args.input.model, &model),
             track: track_file,
             wheel_spectrum: wheel.map(|(w, path)| WheelJson {
                 path,
@@ -876,8 +842,8 @@ fn text_report(
     writeln!(
         s,
         "recording: {}   model: {}",
-        args.recording.display(),
-        args.model.display()
+        args.input.recording.display(),
+        args.input.model.display()
     )?;
     writeln!(
         s,

@@ -1,8 +1,11 @@
 //! `railrough identify`: track foundation stiffness k'_f and damping c'_f per section, from
 //! the P2 resonance in the axle-box acceleration spectrum (paper Section 4).
 
+use crate::commands::common_args::RecordingArgs;
 use crate::commands::recording::{self, FaultReport};
-use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
+use crate::commands::{
+    model::load_model, overlap_fraction, positive_f64, print_json, print_stdout, Context,
+};
 use crate::plot::{self, LineStyle, Marker, PlotSpec, Series};
 use anyhow::{bail, Context as _};
 use railrough_derive::{
@@ -42,23 +45,17 @@ Exit status:
      section, a train that never moves, no section usable, or a figure that cannot be written
   2  usage error (unknown option, missing or malformed value)";
 
+/// The model file's foundation only seeds the fit, which the shared model help does not say.
+const MODEL_HELP: &str = "Model file (TOML) with [vehicle] and [track] tables, SI units; its \
+foundation values are the starting point of the fit";
+
 /// Options of `railrough identify`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER_HELP)]
+#[command(mut_arg("model", |a| a.help(MODEL_HELP)))]
 pub struct Args {
-    /// Recording (CSV) with columns time_s (s), accel_mps2 (m/s^2) and position_m (m) or
-    /// speed_mps (m/s); extra columns are ignored.
-    #[arg(value_name = "RECORDING.CSV")]
-    pub recording: PathBuf,
-
-    /// Model file (TOML) with [vehicle] and [track] tables, SI units; its foundation values
-    /// are the starting point of the fit.
-    #[arg(long, value_name = "PATH")]
-    pub model: PathBuf,
-
-    /// Constant train speed in m/s, for a recording with neither position_m nor speed_mps.
-    #[arg(long, value_name = "M/S", value_parser = positive_f64, allow_negative_numbers = true)]
-    pub speed: Option<f64>,
+    #[command(flatten)]
+    pub input: RecordingArgs,
 
     /// Segment length in m; the spectrum's line spacing is the speed divided by it (2.5 Hz
     /// for 8 m at 20 m/s).
@@ -76,11 +73,6 @@ pub struct Args {
     #[arg(long, value_name = "FRACTION", default_value = "0.5", value_parser = overlap_fraction,
           allow_negative_numbers = true)]
     pub overlap: f64,
-
-    /// Start of the first section, m of track position (default: the first sample's
-    /// position).
-    #[arg(long, value_name = "M", value_parser = finite_f64, allow_negative_numbers = true)]
-    pub start: Option<f64>,
 
     /// Order of the roughness polynomial in ln f (a count, 0 to 3): 0 is the paper's plain
     /// scale factor, 1 a power law.
@@ -115,34 +107,6 @@ pub struct Args {
     /// (created if missing); SVG and PNG.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-}
-
-/// clap value parser: any finite number.
-fn finite_f64(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("{v} is not allowed: the value must be finite"))
-    }
-}
-
-/// clap value parser: a segment overlap fraction in [0, 0.95).
-fn overlap_fraction(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
-    if (0.0..0.95).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!(
-            "{v} is not allowed: the overlap is a fraction in [0, 0.95), e.g. 0.5 for 50 %"
-        ))
-    }
 }
 
 /// clap value parser: the band term by name.
@@ -318,7 +282,7 @@ struct ModelJson {
 
 /// Runs `railrough identify`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
-    let model = load_model(&args.model)?;
+    let model = load_model(&args.input.model)?;
     let window = match (args.fmin, args.fmax) {
         (Some(low_hz), Some(high_hz)) => {
             if low_hz >= high_hz {
@@ -334,7 +298,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         roughness_bands: args.roughness_bands,
         ..IdentifySettings::default()
     };
-    let loaded = recording::load(&args.recording, args.speed)?;
+    let loaded = recording::load(&args.input.recording, args.input.speed)?;
     let samples = loaded.samples();
     let settings = DeriveSettings {
         segment_length_m: args.segment_length,
@@ -344,19 +308,25 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     };
     let first_m = samples.position_m[0];
     let covered_end_m = samples.covered_end_m();
-    if let Some(a) = args.start {
+    if let Some(a) = args.input.start {
         if a < first_m {
             bail!(
                 "--start {a} m lies before the recording, which covers {first_m:.2}-{covered_end_m:.2} m"
             );
         }
     }
-    let what = || format!("cannot identify the track in {}", args.recording.display());
-    let plan = plan_sections(first_m, covered_end_m, args.start, &settings).with_context(what)?;
-    let start_m = args.start.unwrap_or(first_m);
+    let what = || {
+        format!(
+            "cannot identify the track in {}",
+            args.input.recording.display()
+        )
+    };
+    let plan =
+        plan_sections(first_m, covered_end_m, args.input.start, &settings).with_context(what)?;
+    let start_m = args.input.start.unwrap_or(first_m);
     ctx.progress(format_args!(
         "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s)",
-        args.recording.display(),
+        args.input.recording.display(),
         samples.time_s.len(),
         samples.sample_rate_hz,
         covered_end_m - first_m,
@@ -370,7 +340,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         &model,
         &settings,
         &fit_settings,
-        args.start,
+        args.input.start,
         &|done, _| bar.set_position(done as u64),
     )
     .with_context(what)?;
@@ -408,7 +378,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
                 fit: fit_settings,
             },
             recording: RecordingJson {
-                path: args.recording.display().to_string(),
+                path: args.input.recording.display().to_string(),
                 samples: samples.time_s.len(),
                 sample_rate_hz: samples.sample_rate_hz,
                 duration_s: loaded.rec.duration_s(),
@@ -417,7 +387,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
                 covered_end_m,
             },
             model: ModelJson {
-                path: args.model.display().to_string(),
+                path: args.input.model.display().to_string(),
                 wheel_mass: model.vehicle.m_w,
                 bogie_mass: model.vehicle.m_b,
                 suspension_stiffness: model.vehicle.k1,
@@ -517,8 +487,8 @@ fn text_report(
     writeln!(
         s,
         "recording {}, model {}: {} x {} m segments at {:.0} % overlap ({:.1} m sections) from {:.2} m",
-        args.recording.display(),
-        args.model.display(),
+        args.input.recording.display(),
+        args.input.model.display(),
         settings.segments,
         settings.segment_length_m,
         100.0 * settings.overlap,

@@ -4,6 +4,7 @@
 //! Each command module exposes `Args` (clap `Args` derive; every option's help states its
 //! unit) and `pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()>`.
 
+pub mod common_args;
 pub mod derive;
 pub mod identify;
 pub mod model;
@@ -83,6 +84,34 @@ pub fn positive_f64(s: &str) -> Result<f64, String> {
     } else {
         Err(format!(
             "{v} is not allowed: the value must be finite and greater than 0"
+        ))
+    }
+}
+
+/// clap value parser: any finite number.
+pub fn finite_f64(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not allowed: the value must be finite"))
+    }
+}
+
+/// clap value parser: a segment overlap fraction in [0, 0.95).
+pub fn overlap_fraction(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if (0.0..0.95).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v} is not allowed: the overlap is a fraction in [0, 0.95), e.g. 0.5 for 50 %"
         ))
     }
 }

@@ -1,6 +1,7 @@
 //! `railrough separate`: wheel and rail roughness separated by synchronous averaging over
 //! whole wheel revolutions (paper Section 5), for consecutive sections of track.
 
+use crate::commands::common_args::RecordingArgs;
 use crate::commands::recording::{self, FaultReport};
 use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
 use crate::plot::{self, LineStyle, PlotSpec, Series};
@@ -52,18 +53,8 @@ Exit status:
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER_HELP)]
 pub struct Args {
-    /// Recording (CSV) with columns time_s (s), accel_mps2 (m/s^2) and position_m (m) or
-    /// speed_mps (m/s); extra columns are ignored.
-    #[arg(value_name = "RECORDING.CSV")]
-    pub recording: PathBuf,
-
-    /// Model file (TOML) with [vehicle] and [track] tables, SI units.
-    #[arg(long, value_name = "PATH")]
-    pub model: PathBuf,
-
-    /// Constant train speed in m/s, for a recording with neither position_m nor speed_mps.
-    #[arg(long, value_name = "M/S", value_parser = positive_f64, allow_negative_numbers = true)]
-    pub speed: Option<f64>,
+    #[command(flatten)]
+    pub input: RecordingArgs,
 
     /// Whole wheel revolutions averaged per section (a count, at least 2).
     #[arg(long, value_name = "N", default_value_t = 18,
@@ -100,11 +91,6 @@ pub struct Args {
           value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     pub segments: u32,
 
-    /// Start of the first section, m of track position (default: the first sample's
-    /// position).
-    #[arg(long, value_name = "M", value_parser = finite_f64, allow_negative_numbers = true)]
-    pub start: Option<f64>,
-
     /// Write the wheel roughness spectrum (energy average of the sections' wheel band
     /// levels, dB re 1 um) to this JSON file, for `railrough derive --wheel-spectrum`.
     #[arg(long, value_name = "WHEEL.JSON")]
@@ -125,19 +111,6 @@ pub struct Args {
     /// wavelength in m, both axes logarithmic); SVG and PNG.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-}
-
-/// clap value parser: any finite number.
-fn finite_f64(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(format!("{v} is not allowed: the value must be finite"))
-    }
 }
 
 /// clap value parser: a search half-width in percent, in (0, 5].
@@ -265,7 +238,7 @@ fn position_source(p: PositionSource) -> String {
 
 /// Runs `railrough separate`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
-    let model = load_model(&args.model)?;
+    let model = load_model(&args.input.model)?;
     let (diameter, diameter_source) = match args.wheel_diameter {
         Some(d) => (d, "--wheel-diameter"),
         None => (model.vehicle.wheel_diameter, "model file"),
@@ -283,25 +256,25 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ..DeriveSettings::default()
     };
 
-    let loaded = recording::load(&args.recording, args.speed)?;
+    let loaded = recording::load(&args.input.recording, args.input.speed)?;
     let samples = loaded.samples();
     let first_m = samples.position_m[0];
     let covered_end_m = samples.covered_end_m();
-    if let Some(a) = args.start {
+    if let Some(a) = args.input.start {
         if a < first_m || a >= covered_end_m {
             bail!(
                 "--start {a} m lies outside the recording, which covers {first_m:.2}-{covered_end_m:.2} m"
             );
         }
     }
-    let what = || format!("cannot separate {}", args.recording.display());
-    let plan =
-        plan_separation(first_m, covered_end_m, args.start, &sep, &settings).with_context(what)?;
-    let start_m = args.start.unwrap_or(first_m);
+    let what = || format!("cannot separate {}", args.input.recording.display());
+    let plan = plan_separation(first_m, covered_end_m, args.input.start, &sep, &settings)
+        .with_context(what)?;
+    let start_m = args.input.start.unwrap_or(first_m);
     ctx.progress(format_args!(
         "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s); {} \
          section(s) of {} revolutions of a {:.4} m wheel",
-        args.recording.display(),
+        args.input.recording.display(),
         samples.time_s.len(),
         samples.sample_rate_hz,
         covered_end_m - first_m,
@@ -319,7 +292,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         &model,
         &settings,
         &sep,
-        args.start,
+        args.input.start,
         &|done, _| bar.set_position(done as u64),
     )
     .with_context(what)?;
@@ -387,7 +360,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
                 leak_warning_db: LEAK_WARNING_DB,
             },
             recording: RecordingJson {
-                path: args.recording.display().to_string(),
+                path: args.input.recording.display().to_string(),
                 samples: samples.time_s.len(),
                 sample_rate_hz: samples.sample_rate_hz,
                 duration_s: loaded.rec.duration_s(),
@@ -595,8 +568,8 @@ fn text_report(
     writeln!(
         s,
         "recording: {}   model: {}",
-        args.recording.display(),
-        args.model.display()
+        args.input.recording.display(),
+        args.input.model.display()
     )?;
     writeln!(
         s,
