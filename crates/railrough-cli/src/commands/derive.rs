@@ -5,6 +5,9 @@
 
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::recording::FaultReport;
+use crate::commands::report::{
+    position_source, write_fault_lines, write_skipped_lines, RecordingJson,
+};
 use crate::commands::stream;
 use crate::commands::{
     model::load_model, overlap_fraction, positive_f64, print_json, print_stdout, Context,
@@ -16,7 +19,7 @@ use railrough_derive::{
     SectionResult, SkippedSection, TrackParams, TrackSource, WheelSpectrum, WHEEL_SPECTRUM_KIND,
 };
 use railrough_dynamics::Model;
-use railrough_io::{PositionSource, ReadOptions};
+use railrough_io::ReadOptions;
 use railrough_spectra::iso3095_2013_limit;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -198,22 +201,6 @@ struct SettingsJson {
     samples_per_wavelength: f64,
     /// Whether |H|^2 is averaged under the Hann window's kernel (false: the point value).
     window_averaged_h: bool,
-}
-
-#[derive(Debug, Serialize)]
-struct RecordingJson {
-    path: String,
-    samples: usize,
-    /// Hz
-    sample_rate_hz: f64,
-    /// s
-    duration_s: f64,
-    /// "position_m column", "integrated speed_mps", or "constant --speed".
-    position_source: String,
-    /// m
-    first_position_m: f64,
-    /// End of the covered track (last position plus one sample interval), m.
-    covered_end_m: f64,
 }
 
 /// The model as the model file names its keys (SI units).
@@ -434,14 +421,6 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     }
     let text = text_report(&args, &d, &wheel_bands, &faults, start_m)?;
     print_stdout(&text)
-}
-
-fn position_source(p: PositionSource) -> String {
-    match p {
-        PositionSource::Column => "position_m column".into(),
-        PositionSource::IntegratedSpeed => "integrated speed_mps".into(),
-        PositionSource::ConstantSpeed(v) => format!("constant --speed {v} m/s"),
-    }
 }
 
 /// Reads the stretches of a `railrough identify --json` document (or a bare array of them).
@@ -952,23 +931,12 @@ fn text_report(
     for line in &summary {
         writeln!(s, "  {line}")?;
     }
-    for k in &d.skipped {
-        writeln!(
-            s,
-            "  skipped {:.2}-{:.2} m ({:.2} m): {}",
-            k.start_m, k.end_m, k.length_m, k.reason
-        )?;
-    }
-    if !faults.is_empty() {
-        writeln!(s, "faults in the recording (their segments are excluded):")?;
-        for f in faults {
-            writeln!(
-                s,
-                "  {} samples {}-{} ({:.2}-{:.2} m): {}",
-                f.kind, f.start_index, f.end_index, f.start_m, f.end_m, f.detail
-            )?;
-        }
-    }
+    write_skipped_lines(&mut s, &d.skipped)?;
+    write_fault_lines(
+        &mut s,
+        "faults in the recording (their segments are excluded):",
+        faults,
+    )?;
     Ok(s)
 }
 

@@ -3,6 +3,7 @@
 
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::recording::{self, FaultReport};
+use crate::commands::report::{position_source, RecordingJson};
 use crate::commands::{
     model::load_model, overlap_fraction, positive_f64, print_json, print_stdout, Context,
 };
@@ -16,7 +17,6 @@ use railrough_dynamics::Model;
 use railrough_fit::{
     BandTerm, CanoEstimate, FitFlags, FitWindow, IdentifySettings, MAX_ROUGHNESS_ORDER,
 };
-use railrough_io::PositionSource;
 use serde::Serialize;
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
@@ -249,22 +249,6 @@ struct SettingsJson {
     fit: IdentifySettings,
 }
 
-#[derive(Debug, Serialize)]
-struct RecordingJson {
-    path: String,
-    samples: usize,
-    /// Hz
-    sample_rate_hz: f64,
-    /// s
-    duration_s: f64,
-    /// "position_m column", "integrated speed_mps", or "constant --speed".
-    position_source: String,
-    /// m
-    first_position_m: f64,
-    /// End of the covered track (last position plus one sample interval), m.
-    covered_end_m: f64,
-}
-
 /// The model file (SI units, as it names its keys).
 #[derive(Debug, Serialize)]
 struct ModelJson {
@@ -410,14 +394,6 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         start_m,
     )?;
     print_stdout(&text)
-}
-
-fn position_source(p: PositionSource) -> String {
-    match p {
-        PositionSource::Column => "position_m column".into(),
-        PositionSource::IntegratedSpeed => "integrated speed_mps".into(),
-        PositionSource::ConstantSpeed(v) => format!("constant --speed {v} m/s"),
-    }
 }
 
 fn section_json<'a>(s: &'a IdentifiedSection, window: &FitWindow) -> SectionJson<'a> {

@@ -9,6 +9,7 @@ pub mod derive;
 pub mod identify;
 pub mod model;
 pub mod recording;
+pub mod report;
 pub mod reproduce;
 pub mod separate;
 pub mod simulate;

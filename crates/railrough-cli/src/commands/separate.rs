@@ -3,6 +3,9 @@
 
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::recording::{self, FaultReport};
+use crate::commands::report::{
+    position_source, write_fault_lines, write_skipped_lines, RecordingJson,
+};
 use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
 use crate::plot::{self, LineStyle, PlotSpec, Series};
 use anyhow::{bail, Context as _};
@@ -11,7 +14,6 @@ use railrough_derive::separate::{
     ComponentBands, SeparatedNarrowband, SeparatedSection, Separation, LEAK_WARNING_DB,
 };
 use railrough_derive::{DeriveSettings, SeparateSettings, SkippedSection};
-use railrough_io::PositionSource;
 use railrough_spectra::{iso3095_2013_limit, Band};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -205,35 +207,11 @@ struct SettingsJson {
 }
 
 #[derive(Debug, Serialize)]
-struct RecordingJson {
-    path: String,
-    samples: usize,
-    /// Hz
-    sample_rate_hz: f64,
-    /// s
-    duration_s: f64,
-    /// "position_m column", "integrated speed_mps", or "constant --speed".
-    position_source: String,
-    /// m
-    first_position_m: f64,
-    /// End of the covered track (last position plus one sample interval), m.
-    covered_end_m: f64,
-}
-
-#[derive(Debug, Serialize)]
 struct WheelOutJson {
     path: String,
     /// Sections whose wheel levels were energy-averaged.
     sections_averaged: usize,
     bands: usize,
-}
-
-fn position_source(p: PositionSource) -> String {
-    match p {
-        PositionSource::Column => "position_m column".into(),
-        PositionSource::IntegratedSpeed => "integrated speed_mps".into(),
-        PositionSource::ConstantSpeed(v) => format!("constant --speed {v} m/s"),
-    }
 }
 
 /// Runs `railrough separate`.
@@ -695,22 +673,11 @@ fn text_report(
     for line in &summary {
         writeln!(s, "  {line}")?;
     }
-    for k in &d.skipped {
-        writeln!(
-            s,
-            "  skipped {:.2}-{:.2} m ({:.2} m): {}",
-            k.start_m, k.end_m, k.length_m, k.reason
-        )?;
-    }
-    if !faults.is_empty() {
-        writeln!(s, "faults in the recording (their sections are skipped):")?;
-        for f in faults {
-            writeln!(
-                s,
-                "  {} samples {}-{} ({:.2}-{:.2} m): {}",
-                f.kind, f.start_index, f.end_index, f.start_m, f.end_m, f.detail
-            )?;
-        }
-    }
+    write_skipped_lines(&mut s, &d.skipped)?;
+    write_fault_lines(
+        &mut s,
+        "faults in the recording (their sections are skipped):",
+        faults,
+    )?;
     Ok(s)
 }

@@ -1,0 +1,66 @@
+//! Report pieces the analysis commands (derive, identify, separate) share: the recording
+//! summary of their JSON documents and the text lines for skipped stretches and faults.
+
+use crate::commands::recording::FaultReport;
+use railrough_derive::SkippedSection;
+use railrough_io::PositionSource;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// The recording as summarised in the JSON documents.
+#[derive(Debug, Serialize)]
+pub struct RecordingJson {
+    pub path: String,
+    pub samples: usize,
+    /// Hz
+    pub sample_rate_hz: f64,
+    /// s
+    pub duration_s: f64,
+    /// "position_m column", "integrated speed_mps", or "constant --speed".
+    pub position_source: String,
+    /// m
+    pub first_position_m: f64,
+    /// End of the covered track (last position plus one sample interval), m.
+    pub covered_end_m: f64,
+}
+
+/// Where the positions came from, as the reports name it (speed in m/s).
+pub fn position_source(p: PositionSource) -> String {
+    match p {
+        PositionSource::Column => "position_m column".into(),
+        PositionSource::IntegratedSpeed => "integrated speed_mps".into(),
+        PositionSource::ConstantSpeed(v) => format!("constant --speed {v} m/s"),
+    }
+}
+
+/// One summary line per skipped stretch (positions and length in m).
+pub fn write_skipped_lines(s: &mut String, skipped: &[SkippedSection]) -> std::fmt::Result {
+    for k in skipped {
+        writeln!(
+            s,
+            "  skipped {:.2}-{:.2} m ({:.2} m): {}",
+            k.start_m, k.end_m, k.length_m, k.reason
+        )?;
+    }
+    Ok(())
+}
+
+/// The recording's faults under `heading` (which says what became of them), one line each
+/// with sample indices and positions in m; nothing when there are none.
+pub fn write_fault_lines(
+    s: &mut String,
+    heading: &str,
+    faults: &[FaultReport],
+) -> std::fmt::Result {
+    if !faults.is_empty() {
+        writeln!(s, "{heading}")?;
+        for f in faults {
+            writeln!(
+                s,
+                "  {} samples {}-{} ({:.2}-{:.2} m): {}",
+                f.kind, f.start_index, f.end_index, f.start_m, f.end_m, f.detail
+            )?;
+        }
+    }
+    Ok(())
+}
