@@ -450,14 +450,21 @@ impl Deriver {
                     let first: Vec<f64> = acc.iter().map(|a| a * m_inv).collect();
                     let alpha = local_log_slope(&first);
                     acc.iter_mut().for_each(|a| *a = 0.0);
-                    let mut cache: HashMap<(usize, u64), Vec<f64>> = HashMap::new();
+                    // The conversion depends on a segment's speed only through the grid line
+                    // each periodogram line takes its slope from, so segments whose lines
+                    // map alike (all of them at constant speed) share one evaluation.
+                    let last = alpha.len().saturating_sub(1).max(1);
+                    let mut cache: HashMap<(usize, Vec<usize>), Vec<f64>> = HashMap::new();
                     for (v, n, p) in &raw {
                         let df = fs / *n as f64;
                         let kernel = self
                             .kernels
                             .entry(*n)
                             .or_insert_with(|| hann_power_kernel(*n));
-                        let inv = cache.entry((*n, v.to_bits())).or_insert_with(|| {
+                        let lines: Vec<usize> = (1..=*n / 2)
+                            .map(|k| slope_line(k, df, *v, dk, last))
+                            .collect();
+                        let inv = cache.entry((*n, lines)).or_insert_with(|| {
                             shape_corrected_inverse_h2(model, *n, df, *v, kernel, &alpha, dk)
                         });
                         self.seg_psd.clear();
@@ -711,8 +718,10 @@ pub fn shape_corrected_inverse_h2(
                 return 0.0;
             }
             let kf = k as f64;
-            let j = (kf * df / v / dk).round().clamp(1.0, last as f64) as usize;
-            let a = alpha.get(j).copied().unwrap_or(-2.0);
+            let a = alpha
+                .get(slope_line(k, df, v, dk, last))
+                .copied()
+                .unwrap_or(-2.0);
             let base = k as i64 * steps;
             let (mut num, mut den) = (0.0, 0.0);
             for (i, (u, wt)) in kernel.iter().enumerate() {
@@ -724,6 +733,12 @@ pub fn shape_corrected_inverse_h2(
             num / den
         })
         .collect()
+}
+
+/// The line of the common grid (spacing `dk`, lines 1..=`last`) whose log-slope shapes
+/// periodogram line `k` of a segment with line spacing `df` Hz at speed `v` m/s.
+fn slope_line(k: usize, df: f64, v: f64, dk: f64, last: usize) -> usize {
+    (k as f64 * df / v / dk).round().clamp(1.0, last as f64) as usize
 }
 
 /// Track length covered by the excluded segments, counting overlaps once.
@@ -1079,5 +1094,30 @@ mod tests {
             ("residual_rms_db", 1.2),
         ];
         TrackParams::deserialize(MapDeserializer::<_, Error>::new(fields.into_iter())).unwrap()
+    }
+
+    #[test]
+    fn shape_correction_depends_on_speed_only_through_the_slope_lines() {
+        // What the per-section cache in `average` relies on: segments whose periodogram
+        // lines take their slopes from the same grid lines get the same conversion, bit for
+        // bit, and different lines a different one.
+        let model = Model::table1();
+        let (n, fs, dk) = (1024usize, 5120.0, 0.25);
+        let df = fs / n as f64;
+        let kernel = hann_power_kernel(n);
+        let alpha: Vec<f64> = (0..300).map(|j| -2.0 - (j as f64 * 0.01).sin()).collect();
+        let last = alpha.len() - 1;
+        let lines = |v: f64| -> Vec<usize> {
+            (1..=n / 2)
+                .map(|k| slope_line(k, df, v, dk, last))
+                .collect()
+        };
+        let conv = |v: f64| shape_corrected_inverse_h2(&model, n, df, v, &kernel, &alpha, dk);
+        let bits = |x: Vec<f64>| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let (v, v_near, v_far) = (20.0, 20.0 * (1.0 + 1e-9), 23.0);
+        assert_eq!(lines(v), lines(v_near));
+        assert_eq!(bits(conv(v)), bits(conv(v_near)));
+        assert_ne!(lines(v), lines(v_far));
+        assert_ne!(bits(conv(v)), bits(conv(v_far)));
     }
 }
