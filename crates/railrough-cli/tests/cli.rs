@@ -1,8 +1,10 @@
 //! End-to-end tests of the `railrough` binary: help, `model` output and error handling.
 
+mod common;
+
+use common::{railrough, stderr, temp_path, write_temp};
 use std::path::PathBuf;
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::process::Output;
 
 const TABLE1: &str = r#"
 [vehicle]
@@ -21,28 +23,8 @@ foundation_stiffness = 77.0e6     # N/m^2
 foundation_damping = 32.8e3       # N s/m^2
 "#;
 
-/// A fresh path in the temporary directory, unique per process and call.
-fn temp_path(name: &str) -> PathBuf {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!("railrough-cli-{}-{n}-{name}", std::process::id()))
-}
-
 fn write_model(text: &str) -> PathBuf {
-    let path = temp_path("model.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn railrough(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railrough"))
-        .args(args)
-        .output()
-        .expect("the railrough binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    write_temp("model.toml", text)
 }
 
 /// Asserts a clean failure: non-zero exit, a short message naming `needle`, no panic.

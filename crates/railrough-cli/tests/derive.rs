@@ -7,47 +7,17 @@
 //! reports what the library computes, and that every input problem ends in a clear message
 //! or a reported exclusion.
 
+mod common;
+
+use common::{assert_input_error, derive, model_file, railrough, stderr, temp_path, TABLE1};
 use railrough_derive::{derive_recording, DeriveSettings, Samples, TrackSource};
 use railrough_io::{read_recording, ReadOptions};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Seed of the noise generator.
 const NOISE_SEED: u64 = 0x0D_E21E_0005;
-
-const TABLE1: &str = r#"
-[vehicle]
-wheel_mass = 600.0
-bogie_mass = 1000.0
-suspension_stiffness = 1.40e6
-suspension_damping = 30.0e3
-wheel_diameter = 1.1
-
-[track]
-contact_stiffness = 1.35e9
-rail_mass = 56.0
-rail_bending_stiffness = 4.86e6
-foundation_stiffness = 77.0e6
-foundation_damping = 32.8e3
-"#;
-
-fn temp_path(name: &str) -> PathBuf {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!(
-        "railrough-derive-{}-{n}-{name}",
-        std::process::id()
-    ))
-}
-
-fn model_file() -> PathBuf {
-    let p = temp_path("model.toml");
-    std::fs::write(&p, TABLE1).unwrap();
-    p
-}
 
 /// Uniform noise in [-0.5, 0.5) from a xorshift64* generator.
 struct Noise(u64);
@@ -104,28 +74,6 @@ fn write_csv(rows: &[Row], with_position: bool) -> PathBuf {
     p
 }
 
-fn railrough(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railrough"))
-        .args(args)
-        .output()
-        .expect("the railrough binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn derive(rec: &Path, model: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "derive",
-        rec.to_str().unwrap(),
-        "--model",
-        model.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    railrough(&args)
-}
-
 /// Runs `derive --json` and parses stdout, which must be exactly one JSON document.
 fn derive_json(rec: &Path, model: &Path, extra: &[&str]) -> Value {
     let mut e = vec!["--json"];
@@ -134,23 +82,6 @@ fn derive_json(rec: &Path, model: &Path, extra: &[&str]) -> Value {
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(!stderr(&out).contains("panicked"));
     serde_json::from_slice(&out.stdout).expect("stdout is one JSON document")
-}
-
-/// A clean failure: exit status 1, one or two lines starting `error:`, naming every needle,
-/// nothing on stdout, no panic.
-fn assert_input_error(out: &Output, needles: &[&str]) {
-    let err = stderr(out);
-    assert_eq!(out.status.code(), Some(1), "stderr: {err}");
-    assert!(
-        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
-        "{err}"
-    );
-    assert!(err.starts_with("error: "), "{err}");
-    assert!((1..=2).contains(&err.trim_end().lines().count()), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "message should name '{n}': {err}");
-    }
-    assert!(out.stdout.is_empty());
 }
 
 /// Small sections for the fault tests: 5 segments of 1 m at 50 % (3 m) at 10 m/s, 2560 Hz.

@@ -2,13 +2,15 @@
 //! (Table 1 over ISO 3095 limit roughness, 20 m/s, 25.6 kHz), written to a temporary CSV,
 //! and the binary run on it.
 
+mod common;
+
+use common::{railrough, run_on, stderr, temp_path, write_temp};
 use railrough_dynamics::{simulate, Contact, Model, SimSettings, SpeedProfile};
 use railrough_spectra::{iso3095_2013_limit_extended, synthesize, Band, SynthesisSpec};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::process::Output;
 use std::sync::OnceLock;
 
 /// Roughness seed of the simulated recording.
@@ -36,24 +38,8 @@ foundation_stiffness = 100.0e6
 foundation_damping = 25.0e3
 "#;
 
-/// A fresh path in the temporary directory, unique per process and call.
-fn temp_path(name: &str) -> PathBuf {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!(
-        "railrough-identify-{}-{n}-{name}",
-        std::process::id()
-    ))
-}
-
-fn write(name: &str, text: &str) -> PathBuf {
-    let path = temp_path(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
 fn model_file() -> PathBuf {
-    write("model.toml", START_MODEL)
+    write_temp("model.toml", START_MODEL)
 }
 
 /// The simulated recording, written once.
@@ -96,30 +82,12 @@ fn recording() -> &'static Path {
             )
             .unwrap();
         }
-        write("recording.csv", &text)
+        write_temp("recording.csv", &text)
     })
 }
 
-fn railrough(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railrough"))
-        .args(args)
-        .output()
-        .expect("the railrough binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
 fn identify(rec: &Path, model: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "identify",
-        rec.to_str().unwrap(),
-        "--model",
-        model.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    railrough(&args)
+    run_on("identify", rec, model, extra)
 }
 
 fn identify_json(extra: &[&str]) -> Value {
@@ -259,7 +227,7 @@ fn json_has_the_interface_shape() {
 #[test]
 fn derive_accepts_the_json_as_its_track_file() {
     let doc = identify_json(&[]);
-    let track = write("identified.json", &doc.to_string());
+    let track = write_temp("identified.json", &doc.to_string());
     let model = model_file();
     let out = railrough(&[
         "derive",
@@ -348,7 +316,7 @@ fn bad_input_gives_one_clear_message() {
     let out = identify(rec, &missing, &[]);
     assert_failure(&out, 1, &["missing.toml"]);
     // A recording shorter than one section: say what is needed.
-    let short = write(
+    let short = write_temp(
         "short.csv",
         &(0..2000).fold(
             String::from("time_s,position_m,accel_mps2\n"),
@@ -362,7 +330,7 @@ fn bad_input_gives_one_clear_message() {
     let out = identify(&short, &model, &[]);
     assert_failure(&out, 1, &["124.00 m", "40.00 m"]);
     // Not a recording.
-    let junk = write("junk.csv", "time_s,accel_mps2\n0,abc\n");
+    let junk = write_temp("junk.csv", "time_s,accel_mps2\n0,abc\n");
     let out = identify(&junk, &model, &[]);
     assert_failure(&out, 1, &["junk.csv"]);
     // A window the wrong way round.

@@ -4,68 +4,18 @@
 //! standard error; usage errors exit 2. With the `parquet` feature, the same recording as
 //! Parquet gives the same document as its CSV.
 
+mod common;
+
+use common::{assert_input_error, derive, model_file, railrough, stderr, temp_path};
 use serde_json::Value;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-const TABLE1: &str = r#"
-[vehicle]
-wheel_mass = 600.0
-bogie_mass = 1000.0
-suspension_stiffness = 1.40e6
-suspension_damping = 30.0e3
-wheel_diameter = 1.1
-
-[track]
-contact_stiffness = 1.35e9
-rail_mass = 56.0
-rail_bending_stiffness = 4.86e6
-foundation_stiffness = 77.0e6
-foundation_damping = 32.8e3
-"#;
+use std::path::PathBuf;
+use std::process::Output;
 
 /// 5.12 kHz and 20 m/s: 256 samples per metre, a 4 m segment 1024 samples, a 62 m section
 /// 15 872 samples.
 const FS: f64 = 5120.0;
 const V: f64 = 20.0;
-
-fn temp_path(name: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let n = N.fetch_add(1, Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!("railrough-long-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(format!("{n}-{name}"))
-}
-
-fn model_file() -> PathBuf {
-    let p = temp_path("model.toml");
-    std::fs::write(&p, TABLE1).unwrap();
-    p
-}
-
-fn railrough(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railrough"))
-        .args(args)
-        .output()
-        .expect("the railrough binary runs")
-}
-
-fn derive(rec: &Path, model: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "derive",
-        rec.to_str().unwrap(),
-        "--model",
-        model.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    railrough(&args)
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 /// Columns of a recording.
 struct Rec {
@@ -226,23 +176,6 @@ fn every_fault_kind_is_reported_and_excluded_never_a_panic() {
         }
         assert_eq!(from_pq, from_csv);
     }
-}
-
-/// A clean failure: exit status 1, one or two lines starting `error:` naming every needle,
-/// nothing on standard output, no panic.
-fn assert_input_error(out: &Output, needles: &[&str]) {
-    let err = stderr(out);
-    assert_eq!(out.status.code(), Some(1), "stderr: {err}");
-    assert!(
-        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
-        "{err}"
-    );
-    assert!(err.starts_with("error: "), "{err}");
-    assert!((1..=2).contains(&err.trim_end().lines().count()), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "message should name '{n}': {err}");
-    }
-    assert!(out.stdout.is_empty());
 }
 
 fn clean_rows(n: usize, mut edit: impl FnMut(usize, &mut (f64, f64, f64))) -> String {

@@ -8,6 +8,9 @@
 //! Whether the levels are right is the derive crate's end-to-end concern
 //! (`tests/separate_e2e.rs` there); here the binary must report what the library computes.
 
+mod common;
+
+use common::{model_file, railrough, run_on, stderr, temp_path};
 use railrough_derive::separate::{separate_recording, wheel_spectrum, Separation};
 use railrough_derive::{
     DeriveSettings, Samples, SeparateSettings, WheelSpectrum, WHEEL_SPECTRUM_KIND,
@@ -21,8 +24,7 @@ use railrough_spectra::{
 use serde_json::Value;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::process::Output;
 use std::sync::OnceLock;
 
 const RAIL_SEED: u64 = 0x5E9A_0001;
@@ -31,22 +33,6 @@ const FS: f64 = 25600.0;
 const SPEED: f64 = 20.0;
 /// The simulated wheel; the model file says 1.1 m.
 const D_TRUE: f64 = 1.104;
-
-const TABLE1: &str = r#"
-[vehicle]
-wheel_mass = 600.0
-bogie_mass = 1000.0
-suspension_stiffness = 1.40e6
-suspension_damping = 30.0e3
-wheel_diameter = 1.1
-
-[track]
-contact_stiffness = 1.35e9
-rail_mass = 56.0
-rail_bending_stiffness = 4.86e6
-foundation_stiffness = 77.0e6
-foundation_damping = 32.8e3
-"#;
 
 /// The short-section options every run here uses.
 const SHORT: [&str; 6] = [
@@ -57,21 +43,6 @@ const SHORT: [&str; 6] = [
     "--segment-length",
     "2",
 ];
-
-fn temp_path(name: &str) -> PathBuf {
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!(
-        "railrough-separate-{}-{n}-{name}",
-        std::process::id()
-    ))
-}
-
-fn model_file() -> PathBuf {
-    let p = temp_path("model.toml");
-    std::fs::write(&p, TABLE1).unwrap();
-    p
-}
 
 fn spec(target: railrough_spectra::BandSpectrum, offset_db: f64, seed: u64) -> SynthesisSpec {
     SynthesisSpec {
@@ -123,27 +94,10 @@ fn two_sections() -> &'static Path {
     P.get_or_init(|| recording(45.0))
 }
 
-fn railrough(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railrough"))
-        .args(args)
-        .output()
-        .expect("the railrough binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
 fn separate(rec: &Path, model: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "separate",
-        rec.to_str().unwrap(),
-        "--model",
-        model.to_str().unwrap(),
-    ];
-    args.extend_from_slice(&SHORT);
+    let mut args = SHORT.to_vec();
     args.extend_from_slice(extra);
-    railrough(&args)
+    run_on("separate", rec, model, &args)
 }
 
 fn separate_json(rec: &Path, model: &Path, extra: &[&str]) -> Value {

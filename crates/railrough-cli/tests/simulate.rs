@@ -3,27 +3,14 @@
 //!
 //! Runs are short (10 m at 20 m/s, 25.6 kHz: 12 801 samples) so the whole file stays fast.
 
+mod common;
+
+use common::{railrough, stderr, TABLE1 as MODEL};
 use railrough_dynamics::{transfer_function, Model};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::atomic::{AtomicUsize, Ordering};
-
-const MODEL: &str = r#"
-[vehicle]
-wheel_mass = 600.0
-bogie_mass = 1000.0
-suspension_stiffness = 1.40e6
-suspension_damping = 30.0e3
-wheel_diameter = 1.1
-
-[track]
-contact_stiffness = 1.35e9
-rail_mass = 56.0
-rail_bending_stiffness = 4.86e6
-foundation_stiffness = 77.0e6
-foundation_damping = 32.8e3
-"#;
 
 const RUN: &str = "[run]\nspeed = 20.0\nlength = 10.0\nsample_rate = 25600.0\n";
 
@@ -54,17 +41,6 @@ fn write_profile(path: &Path, xs: &[f64], rs: &[f64]) {
         s.push_str(&format!("{x},{r}\n"));
     }
     std::fs::write(path, s).unwrap();
-}
-
-fn railrough(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railrough"))
-        .args(args)
-        .output()
-        .expect("the railrough binary runs")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 /// Runs `simulate --config sim --out dir/aba.csv --json [extra]`, expects success and returns
