@@ -33,8 +33,22 @@ pub fn position_source(p: PositionSource) -> String {
     }
 }
 
-/// One summary line per skipped stretch (positions and length in m).
-pub fn write_skipped_lines(s: &mut String, skipped: &[SkippedSection]) -> std::fmt::Result {
+/// The closing block of a text report: a blank line, `summary:` with one line per section
+/// and per skipped stretch (positions and length in m), then the recording's faults under
+/// `fault_heading` (which says what became of them), one line each with sample indices and
+/// positions in m; no fault block when there are none.
+pub fn write_summary(
+    s: &mut String,
+    section_lines: &[String],
+    skipped: &[SkippedSection],
+    fault_heading: &str,
+    faults: &[FaultReport],
+) -> std::fmt::Result {
+    writeln!(s)?;
+    writeln!(s, "summary:")?;
+    for line in section_lines {
+        writeln!(s, "  {line}")?;
+    }
     for k in skipped {
         writeln!(
             s,
@@ -42,18 +56,8 @@ pub fn write_skipped_lines(s: &mut String, skipped: &[SkippedSection]) -> std::f
             k.start_m, k.end_m, k.length_m, k.reason
         )?;
     }
-    Ok(())
-}
-
-/// The recording's faults under `heading` (which says what became of them), one line each
-/// with sample indices and positions in m; nothing when there are none.
-pub fn write_fault_lines(
-    s: &mut String,
-    heading: &str,
-    faults: &[FaultReport],
-) -> std::fmt::Result {
     if !faults.is_empty() {
-        writeln!(s, "{heading}")?;
+        writeln!(s, "{fault_heading}")?;
         for f in faults {
             writeln!(
                 s,

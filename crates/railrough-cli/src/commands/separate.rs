@@ -3,9 +3,7 @@
 
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::recording::{self, FaultReport};
-use crate::commands::report::{
-    position_source, write_fault_lines, write_skipped_lines, RecordingJson,
-};
+use crate::commands::report::{position_source, write_summary, RecordingJson};
 use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
 use crate::plot::{self, LineStyle, PlotSpec, Series};
 use anyhow::{bail, Context as _};
@@ -668,14 +666,10 @@ fn text_report(
         writeln!(s, "  {line}")?;
         summary.push(line);
     }
-    writeln!(s)?;
-    writeln!(s, "summary:")?;
-    for line in &summary {
-        writeln!(s, "  {line}")?;
-    }
-    write_skipped_lines(&mut s, &d.skipped)?;
-    write_fault_lines(
+    write_summary(
         &mut s,
+        &summary,
+        &d.skipped,
         "faults in the recording (their sections are skipped):",
         faults,
     )?;
