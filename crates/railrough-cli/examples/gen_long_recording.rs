@@ -13,7 +13,7 @@
 //! 1 um, acceleration to 1e-5 m/s^2) so that an hour takes under a minute to write.
 //!
 //! With `--faults`, every simulated minute holds a 25-sample dropout, 40 NaN samples and a
-//! 200-sample clipped run; the 6th minute (or the middle of a shorter recording) a 0.5 s stop
+//! 200-sample clipped run; 5 min 15 s in (or the middle of a shorter recording) a 0.5 s stop
 //! and a 0.2 s reversing run of 5 cm.
 
 use std::fs::File;
@@ -123,7 +123,7 @@ fn run(o: &Options) -> std::io::Result<u64> {
     let dt = 1.0 / o.rate;
     let per_minute = (60.0 * o.rate) as u64;
     let special = if n > 6 * per_minute {
-        5 * per_minute + per_minute / 2
+        5 * per_minute + per_minute / 4
     } else {
         n / 2
     };

@@ -8,7 +8,7 @@
 use anyhow::Context as _;
 use railrough_derive::{BadRange, Derivation, DeriveSettings, StreamDeriver, TrackSource};
 use railrough_io::{
-    Fault, FaultKind, PositionSource, ReadOptions, RecordingFormat, RecordingReader,
+    Chunk, Fault, FaultKind, IoError, PositionSource, ReadOptions, RecordingFormat, RecordingReader,
 };
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -120,65 +120,84 @@ fn derive_chunked(
     let derive_ctx = || format!("cannot derive {}", path.display());
     let mut reader = RecordingReader::open(path, opts).with_context(read_ctx)?;
     let sample_rate_hz = reader.sample_rate_hz();
+    let position_source = reader.position_source();
     let mut deriver =
         StreamDeriver::new(settings, track, start_m, sample_rate_hz).with_context(derive_ctx)?;
     let mut faults: Vec<Fault> = Vec::new();
-    let mut furthest = f64::NEG_INFINITY;
     let (mut first_t, mut last_t) = (f64::NAN, f64::NAN);
     let mut first_x = f64::NAN;
     // The last two (clamped) positions, for the covered end.
     let (mut prev_x, mut last_x) = (f64::NAN, f64::NAN);
     let (mut rows, mut chunks, mut sections) = (0, 0, 0);
-    while let Some(mut chunk) = reader.next_chunk(chunk_rows).with_context(read_ctx)? {
-        for x in chunk.position_m.iter_mut() {
-            if *x < furthest {
-                *x = furthest;
-            } else {
-                furthest = *x;
-            }
-        }
-        let n = chunk.len();
-        if rows == 0 && n > 0 {
-            first_t = chunk.time_s[0];
-            first_x = chunk.position_m[0];
-            if let Some(a) = start_m {
-                if a < first_x {
-                    anyhow::bail!(
-                        "--start {a} m lies before the recording, which starts at {first_x:.2} m"
-                    );
+    // Reading (parsing, fault scan, clamping) runs on its own thread, one chunk ahead of the
+    // derivation, so the two overlap; the channel holds one chunk, which bounds the memory
+    // to three chunks beside the deriver's buffer.
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Chunk, IoError>>(1);
+    std::thread::scope(|scope| -> anyhow::Result<()> {
+        scope.spawn(move || {
+            let mut furthest = f64::NEG_INFINITY;
+            loop {
+                let next = match reader.next_chunk(chunk_rows) {
+                    Ok(Some(mut chunk)) => {
+                        clamp_positions(&mut chunk.position_m, &mut furthest);
+                        Ok(chunk)
+                    }
+                    Ok(None) => break,
+                    Err(e) => Err(e),
+                };
+                let failed = next.is_err();
+                // A closed channel means the derivation stopped on an error.
+                if tx.send(next).is_err() || failed {
+                    break;
                 }
             }
-        }
-        // The last chunk may hold no rows, only the faults still open at the end.
-        if n > 0 {
-            last_t = chunk.time_s[n - 1];
-            prev_x = if n >= 2 {
-                chunk.position_m[n - 2]
-            } else {
-                last_x
-            };
-            last_x = chunk.position_m[n - 1];
-        }
-        rows += n;
-        chunks += 1;
-        let bad: Vec<BadRange> = chunk.faults.iter().map(bad_range).collect();
-        faults.append(&mut chunk.faults);
-        sections += deriver
-            .push(
-                &chunk.time_s,
-                &chunk.accel_mps2,
-                &chunk.position_m,
-                bad,
-                chunk.settled_end,
-            )
-            .with_context(derive_ctx)?;
-        progress(&Progress {
-            rows,
-            elapsed_recording_s: last_t - first_t,
-            position_m: last_x,
-            sections,
         });
-    }
+        for next in rx {
+            let mut chunk = next.with_context(read_ctx)?;
+            let n = chunk.len();
+            if rows == 0 && n > 0 {
+                first_t = chunk.time_s[0];
+                first_x = chunk.position_m[0];
+                if let Some(a) = start_m {
+                    if a < first_x {
+                        anyhow::bail!(
+                            "--start {a} m lies before the recording, which starts at {first_x:.2} m"
+                        );
+                    }
+                }
+            }
+            // The last chunk may hold no rows, only the faults still open at the end.
+            if n > 0 {
+                last_t = chunk.time_s[n - 1];
+                prev_x = if n >= 2 {
+                    chunk.position_m[n - 2]
+                } else {
+                    last_x
+                };
+                last_x = chunk.position_m[n - 1];
+            }
+            rows += n;
+            chunks += 1;
+            let bad: Vec<BadRange> = chunk.faults.iter().map(bad_range).collect();
+            faults.append(&mut chunk.faults);
+            sections += deriver
+                .push(
+                    &chunk.time_s,
+                    &chunk.accel_mps2,
+                    &chunk.position_m,
+                    bad,
+                    chunk.settled_end,
+                )
+                .with_context(derive_ctx)?;
+            progress(&Progress {
+                rows,
+                elapsed_recording_s: last_t - first_t,
+                position_m: last_x,
+                sections,
+            });
+        }
+        Ok(())
+    })?;
     faults.sort_by_key(|f| (f.start_index, f.end_index, f.kind));
     let peak_buffered_samples = deriver.peak_buffered;
     let derivation = deriver.finish().with_context(derive_ctx)?;
@@ -192,13 +211,25 @@ fn derive_chunked(
         chunks,
         sample_rate_hz,
         duration_s: last_t - first_t,
-        position_source: reader.position_source(),
+        position_source,
         format: RecordingFormat::from_path(path),
         first_position_m: first_x,
         covered_end_m,
         peak_buffered_samples,
     };
     Ok((derivation, faults, stats))
+}
+
+/// Holds positions that go back (reversing faults) at the furthest point reached so far,
+/// as the whole-file loader does, carrying `furthest` across chunks.
+fn clamp_positions(position_m: &mut [f64], furthest: &mut f64) {
+    for x in position_m.iter_mut() {
+        if *x < *furthest {
+            *x = *furthest;
+        } else {
+            *furthest = *x;
+        }
+    }
 }
 
 /// A progress callback that prints a line on standard error at most every `every`
