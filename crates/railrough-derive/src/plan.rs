@@ -28,6 +28,10 @@ pub struct DeriveSettings {
     /// kernel instead of its value at the line (default true; see
     /// [`crate::section::inverse_h2`]). False is the paper's Eq. (1) applied literally.
     pub window_averaged_h: bool,
+    /// Keep each section's narrowband PSD in the result (default true). A long streamed
+    /// recording that only needs band levels sets this false, so that memory does not grow
+    /// with the number of sections (41 KB per 4 m-segment section at 25.6 kHz).
+    pub keep_narrowband: bool,
 }
 
 impl Default for DeriveSettings {
@@ -40,6 +44,7 @@ impl Default for DeriveSettings {
             min_segment_fraction: 0.5,
             samples_per_wavelength: 4.0,
             window_averaged_h: true,
+            keep_narrowband: true,
         }
     }
 }

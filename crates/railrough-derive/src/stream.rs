@@ -175,7 +175,13 @@ impl StreamDeriver {
         let n = outcomes.len();
         for o in outcomes {
             match o {
-                SectionOutcome::Derived(s) => self.sections.push(*s),
+                SectionOutcome::Derived(mut s) => {
+                    if !self.settings.keep_narrowband {
+                        s.narrowband.wavelength_m = Vec::new();
+                        s.narrowband.psd = Vec::new();
+                    }
+                    self.sections.push(*s)
+                }
                 SectionOutcome::Skipped(s) => self.skipped.push(s),
             }
         }

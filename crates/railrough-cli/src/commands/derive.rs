@@ -317,6 +317,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         segments: args.segments as usize,
         overlap: args.overlap,
         window_averaged_h: !args.point_h,
+        keep_narrowband: args.narrowband,
         ..DeriveSettings::default()
     };
     // Sections are derived while the recording is read (bounded memory, issue 9).
