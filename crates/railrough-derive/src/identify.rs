@@ -133,3 +133,26 @@ pub fn identify_recording(
         skipped,
     })
 }
+
+/// A streaming identification (the same result as [`identify_recording`]): feed chunks with
+/// [`crate::stream::SectionStream::push`], then `finish`.
+pub fn identify_stream(
+    model: Model,
+    settings: DeriveSettings,
+    fit: IdentifySettings,
+    start_m: Option<f64>,
+    sample_rate_hz: f64,
+) -> Result<crate::stream::SectionStream<'static, IdentifiedSection>, DeriveError> {
+    settings.validate()?;
+    Ok(crate::stream::SectionStream::new(
+        settings.section_length_m(),
+        0.0,
+        start_m,
+        1e-6 * settings.segment_length_m,
+        sample_rate_hz,
+        Box::new(move |d, span, data, bad| {
+            identify_section(d, span, data, bad, &model, &settings, &fit)
+        }),
+        Box::new(move |first, covered| plan_sections(first, covered, start_m, &settings)),
+    ))
+}

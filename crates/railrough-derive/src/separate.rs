@@ -1121,15 +1121,11 @@ pub fn separate_recording(
         sep,
         settings,
     )?;
-    let n = samples.position_m.len();
-    let h = (samples.position_m[n - 1] - samples.position_m[0]) / (n - 1) as f64;
-    // Two kernel widths of margin keep the interpolation accurate at the section ends.
-    let margin = 2.0 * KERNEL_HALF_WIDTH as f64 * h;
     let (sections, skipped) = run_sections(
         samples,
         bad,
         plan,
-        margin,
+        SEPARATION_MARGIN_M,
         progress,
         |d, span, data, bad| separate_section(d, span, data, bad, model, settings, sep),
     )?;
@@ -1181,6 +1177,36 @@ pub fn wheel_spectrum(sections: &[SeparatedSection]) -> Option<WheelSpectrum> {
         speed_mps: sections.iter().map(|s| s.speed_mps).sum::<f64>() / k,
         bands,
     })
+}
+
+/// Samples handed to a separation section beyond each end, m: at least two interpolation
+/// kernels (2 x 16 samples) for sample spacings up to 62 mm (e.g. 1 kHz at 60 m/s), so the
+/// resampling is accurate at the section ends. Fixed, so that the streamed and the
+/// whole-recording paths hand a section the same samples.
+pub const SEPARATION_MARGIN_M: f64 = 2.0;
+
+/// A streaming separation (the same result as [`separate_recording`]): feed chunks with
+/// [`crate::stream::SectionStream::push`], then `finish`.
+pub fn separate_stream(
+    model: Model,
+    settings: DeriveSettings,
+    sep: SeparateSettings,
+    start_m: Option<f64>,
+    sample_rate_hz: f64,
+) -> Result<crate::stream::SectionStream<'static, SeparatedSection>, DeriveError> {
+    settings.validate()?;
+    sep.validate()?;
+    Ok(crate::stream::SectionStream::new(
+        separation_length_m(&sep, &settings),
+        SEPARATION_MARGIN_M,
+        start_m,
+        POSITION_SLACK * settings.segment_length_m,
+        sample_rate_hz,
+        Box::new(move |d, span, data, bad| {
+            separate_section(d, span, data, bad, &model, &settings, &sep)
+        }),
+        Box::new(move |first, covered| plan_separation(first, covered, start_m, &sep, &settings)),
+    ))
 }
 
 #[cfg(test)]

@@ -55,3 +55,95 @@ fn iso_limit_roughness_at_20_mps_table1_is_recovered_within_1_db() {
     // Issue 4: every band within 1 dB with the exact parameters.
     assert!(err < 1.0, "max band error {err:.2} dB");
 }
+
+/// Pushes a simulated recording through a [`railrough_derive::stream::SectionStream`] in
+/// chunks of `chunk` samples, faults none.
+fn push_all<T: Send>(
+    s: &mut railrough_derive::stream::SectionStream<'static, T>,
+    out: &railrough_dynamics::SimOutput,
+    chunk: usize,
+) {
+    let n = out.time_s.len();
+    let mut i = 0;
+    while i < n {
+        let j = (i + chunk).min(n);
+        s.push(
+            &out.time_s[i..j],
+            &out.accel_mps2[i..j],
+            &out.position_m[i..j],
+            vec![],
+            j,
+        )
+        .unwrap();
+        i = j;
+    }
+}
+
+#[test]
+fn streamed_identification_and_separation_equal_the_whole_recording() {
+    use railrough_derive::{identify_recording, DeriveSettings};
+    let fs = 25600.0;
+    let model = Model::table1();
+    let id_settings = DeriveSettings::identification();
+    let rail = iso_rail(
+        START_M + id_settings.section_length_m() + 8.0,
+        26.0,
+        fs,
+        SEED + 9,
+    );
+    let out = run(
+        &model,
+        &SpeedProfile::Constant(20.0),
+        START_M + id_settings.section_length_m() + 3.0,
+        fs,
+        &rail,
+    );
+    let fit = railrough_fit::IdentifySettings::default();
+    let whole = identify_recording(
+        &samples(&out, fs),
+        &[],
+        &model,
+        &id_settings,
+        &fit,
+        Some(START_M),
+        &|_, _| {},
+    )
+    .unwrap();
+    let mut st =
+        railrough_derive::identify::identify_stream(model, id_settings, fit, Some(START_M), fs)
+            .unwrap();
+    push_all(&mut st, &out, 30_000);
+    let (streamed, skipped) = st.finish().unwrap();
+    assert_eq!(streamed.len(), whole.sections.len());
+    assert_eq!(skipped.len(), whole.skipped.len());
+    for (a, b) in streamed.iter().zip(&whole.sections) {
+        // The same samples go through the same arithmetic.
+        assert!((a.fit.foundation_stiffness / b.fit.foundation_stiffness - 1.0).abs() < 1e-12);
+        assert!((a.fit.foundation_damping / b.fit.foundation_damping - 1.0).abs() < 1e-12);
+    }
+
+    let settings = DeriveSettings::default();
+    let sep = railrough_derive::SeparateSettings::for_wheel_diameter(model.vehicle.wheel_diameter);
+    let whole = railrough_derive::separate::separate_recording(
+        &samples(&out, fs),
+        &[],
+        &model,
+        &settings,
+        &sep,
+        Some(START_M),
+        &|_, _| {},
+    )
+    .unwrap();
+    let mut st =
+        railrough_derive::separate::separate_stream(model, settings, sep, Some(START_M), fs)
+            .unwrap();
+    push_all(&mut st, &out, 17_000);
+    let (streamed, skipped) = st.finish().unwrap();
+    assert_eq!(streamed.len(), whole.sections.len());
+    assert_eq!(skipped.len(), whole.skipped.len());
+    for (a, b) in streamed.iter().zip(&whole.sections) {
+        for (x, y) in a.rail.bands.iter().zip(&b.rail.bands) {
+            assert!((x.level_db - y.level_db).abs() < 1e-9);
+        }
+    }
+}

@@ -340,7 +340,7 @@ fn streaming_gives_the_same_sections_as_a_whole_recording() {
             st.push(&t[i..j], &a[i..j], &x[i..j], f, j).unwrap();
             i = j;
         }
-        let peak = st.peak_buffered;
+        let peak = st.peak_buffered();
         let streamed = st.finish().unwrap();
         assert_eq!(
             streamed.sections.len(),

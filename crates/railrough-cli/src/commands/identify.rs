@@ -2,21 +2,23 @@
 //! the P2 resonance in the axle-box acceleration spectrum (paper Section 4).
 
 use crate::commands::common_args::RecordingArgs;
-use crate::commands::recording::{self, FaultReport};
+use crate::commands::recording::FaultReport;
 use crate::commands::report::{position_source, RecordingJson};
+use crate::commands::stream;
 use crate::commands::{
     model::load_model, overlap_fraction, positive_f64, print_json, print_stdout, Context,
 };
 use crate::plot::{self, LineStyle, Marker, PlotSpec, Series};
 use anyhow::{bail, Context as _};
+use railrough_derive::identify::identify_stream;
 use railrough_derive::{
-    identify_recording, plan_sections, DeriveSettings, ExcludedSegment, IdentifiedSection,
-    SkippedSection,
+    DeriveSettings, ExcludedSegment, Identified, IdentifiedSection, SkippedSection,
 };
 use railrough_dynamics::Model;
 use railrough_fit::{
     BandTerm, CanoEstimate, FitFlags, FitWindow, IdentifySettings, MAX_ROUGHNESS_ORDER,
 };
+use railrough_io::ReadOptions;
 use serde::Serialize;
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
@@ -282,53 +284,51 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         roughness_bands: args.roughness_bands,
         ..IdentifySettings::default()
     };
-    let loaded = recording::load(&args.input.recording, args.input.speed)?;
-    let samples = loaded.samples();
     let settings = DeriveSettings {
         segment_length_m: args.segment_length,
         segments: args.segments as usize,
         overlap: args.overlap,
         ..DeriveSettings::identification()
     };
-    let first_m = samples.position_m[0];
-    let covered_end_m = samples.covered_end_m();
-    if let Some(a) = args.input.start {
-        if a < first_m {
-            bail!(
-                "--start {a} m lies before the recording, which covers {first_m:.2}-{covered_end_m:.2} m"
-            );
-        }
-    }
     let what = || {
         format!(
             "cannot identify the track in {}",
             args.input.recording.display()
         )
     };
-    let plan =
-        plan_sections(first_m, covered_end_m, args.input.start, &settings).with_context(what)?;
+    // Sections are identified while the recording is read (bounded memory, issue 9).
+    let opts = args
+        .input
+        .speed
+        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
+    let fs = stream::sample_rate_hz(&args.input.recording, &opts)?;
+    let mut st = identify_stream(model, settings, fit_settings.clone(), args.input.start, fs)
+        .with_context(what)?;
+    let (fault_list, stats) = stream::read_chunked(
+        &args.input.recording,
+        &opts,
+        args.input.start,
+        &mut stream::stderr_progress(ctx, std::time::Duration::from_secs(2)),
+        stream::CHUNK_ROWS,
+        &mut |t, a, x, bad, settled| st.push(t, a, x, bad, settled).with_context(what),
+    )?;
+    let (sections, skipped) = st.finish().with_context(what)?;
+    let id = Identified {
+        settings,
+        sections,
+        skipped,
+    };
+    let (first_m, covered_end_m) = (stats.first_position_m, stats.covered_end_m);
     let start_m = args.input.start.unwrap_or(first_m);
     ctx.progress(format_args!(
         "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s)",
         args.input.recording.display(),
-        samples.time_s.len(),
-        samples.sample_rate_hz,
+        stats.rows,
+        stats.sample_rate_hz,
         covered_end_m - first_m,
         first_m,
-        loaded.rec.faults.len()
+        fault_list.len()
     ));
-    let bar = ctx.progress_bar(plan.sections.len() as u64, "identifying sections");
-    let id = identify_recording(
-        &samples,
-        &loaded.bad,
-        &model,
-        &settings,
-        &fit_settings,
-        args.input.start,
-        &|done, _| bar.set_position(done as u64),
-    )
-    .with_context(what)?;
-    bar.finish_and_clear();
     let untrusted = id.sections.iter().filter(|s| !s.fit.trustworthy).count();
     ctx.progress(format_args!(
         "identified {} section(s) ({untrusted} not trustworthy), {} skipped",
@@ -341,7 +341,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
 
-    let faults = loaded.fault_reports();
+    let faults = stream::fault_reports(&fault_list);
     if args.json {
         let report = Report {
             sections: id
@@ -363,10 +363,10 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             },
             recording: RecordingJson {
                 path: args.input.recording.display().to_string(),
-                samples: samples.time_s.len(),
-                sample_rate_hz: samples.sample_rate_hz,
-                duration_s: loaded.rec.duration_s(),
-                position_source: position_source(loaded.rec.position_source),
+                samples: stats.rows,
+                sample_rate_hz: stats.sample_rate_hz,
+                duration_s: stats.duration_s,
+                position_source: position_source(stats.position_source),
                 first_position_m: first_m,
                 covered_end_m,
             },

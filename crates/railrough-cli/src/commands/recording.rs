@@ -1,14 +1,21 @@
-//! Loading a recording for the analysis commands (derive, identify, separate): read and
-//! validate it, turn its faults into sample runs the pipeline leaves out, and make the
-//! positions usable.
+//! Faults as the analysis commands report them, and the whole-file loader.
+//!
+//! The commands stream their recordings ([`super::stream`]); the whole-file loader (read
+//! everything, turn faults into excluded runs, clamp reversing positions) is kept as the
+//! independent reference the streamed path is tested against.
 
+#[cfg(test)]
 use anyhow::Context as _;
+#[cfg(test)]
 use railrough_derive::{BadRange, Samples};
+#[cfg(test)]
 use railrough_io::{read_recording, Fault, FaultKind, ReadOptions, Recording};
 use serde::Serialize;
+#[cfg(test)]
 use std::path::Path;
 
 /// A recording ready for the pipeline.
+#[cfg(test)]
 pub struct Loaded {
     pub rec: Recording,
     /// Positions with reversing runs held at the furthest point reached, so they are
@@ -28,6 +35,7 @@ pub struct FaultReport {
     pub detail: String,
 }
 
+#[cfg(test)]
 impl Loaded {
     pub fn samples(&self) -> Samples<'_> {
         Samples {
@@ -43,6 +51,7 @@ impl Loaded {
     }
 }
 
+#[cfg(test)]
 fn report(f: &Fault) -> FaultReport {
     FaultReport {
         kind: f.kind.name(),
@@ -55,6 +64,7 @@ fn report(f: &Fault) -> FaultReport {
 }
 
 /// Reads `path` (with `--speed` when the file has neither positions nor speeds).
+#[cfg(test)]
 pub fn load(path: &Path, speed_mps: Option<f64>) -> anyhow::Result<Loaded> {
     let opts = match speed_mps {
         Some(v) => ReadOptions::with_speed(v),

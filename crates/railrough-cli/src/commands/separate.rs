@@ -2,16 +2,18 @@
 //! whole wheel revolutions (paper Section 5), for consecutive sections of track.
 
 use crate::commands::common_args::RecordingArgs;
-use crate::commands::recording::{self, FaultReport};
+use crate::commands::recording::FaultReport;
 use crate::commands::report::{position_source, write_summary, RecordingJson};
+use crate::commands::stream;
 use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
 use crate::plot::{self, LineStyle, PlotSpec, Series};
-use anyhow::{bail, Context as _};
+use anyhow::Context as _;
 use railrough_derive::separate::{
-    plan_separation, separate_recording, separation_length_m, wheel_spectrum, CombRejection,
-    ComponentBands, SeparatedNarrowband, SeparatedSection, Separation, LEAK_WARNING_DB,
+    separate_stream, separation_length_m, wheel_spectrum, CombRejection, ComponentBands,
+    SeparatedNarrowband, SeparatedSection, Separation, LEAK_WARNING_DB,
 };
 use railrough_derive::{DeriveSettings, SeparateSettings, SkippedSection};
+use railrough_io::ReadOptions;
 use railrough_spectra::{iso3095_2013_limit, Band};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -232,47 +234,52 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ..DeriveSettings::default()
     };
 
-    let loaded = recording::load(&args.input.recording, args.input.speed)?;
-    let samples = loaded.samples();
-    let first_m = samples.position_m[0];
-    let covered_end_m = samples.covered_end_m();
+    let what = || format!("cannot separate {}", args.input.recording.display());
+    // Sections are separated while the recording is read (bounded memory, issue 9).
+    let opts = args
+        .input
+        .speed
+        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
+    let fs = stream::sample_rate_hz(&args.input.recording, &opts)?;
+    let mut st = separate_stream(model, settings, sep, args.input.start, fs).with_context(what)?;
+    let (fault_list, stats) = stream::read_chunked(
+        &args.input.recording,
+        &opts,
+        args.input.start,
+        &mut stream::stderr_progress(ctx, std::time::Duration::from_secs(2)),
+        stream::CHUNK_ROWS,
+        &mut |t, a, x, bad, settled| st.push(t, a, x, bad, settled).with_context(what),
+    )?;
     if let Some(a) = args.input.start {
-        if a < first_m || a >= covered_end_m {
-            bail!(
-                "--start {a} m lies outside the recording, which covers {first_m:.2}-{covered_end_m:.2} m"
+        let (first, end) = (stats.first_position_m, stats.covered_end_m);
+        if a >= end {
+            anyhow::bail!(
+                "--start {a} m lies outside the recording, which covers {first:.2}-{end:.2} m"
             );
         }
     }
-    let what = || format!("cannot separate {}", args.input.recording.display());
-    let plan = plan_separation(first_m, covered_end_m, args.input.start, &sep, &settings)
-        .with_context(what)?;
+    let (sections, skipped) = st.finish().with_context(what)?;
+    let d = Separation {
+        settings,
+        separate: sep,
+        section_length_m: separation_length_m(&sep, &settings),
+        sections,
+        skipped,
+    };
+    let (first_m, covered_end_m) = (stats.first_position_m, stats.covered_end_m);
     let start_m = args.input.start.unwrap_or(first_m);
     ctx.progress(format_args!(
         "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s); {} \
-         section(s) of {} revolutions of a {:.4} m wheel",
+         revolutions of a {:.4} m wheel per section",
         args.input.recording.display(),
-        samples.time_s.len(),
-        samples.sample_rate_hz,
+        stats.rows,
+        stats.sample_rate_hz,
         covered_end_m - first_m,
         first_m,
-        loaded.rec.faults.len(),
-        plan.sections.len(),
+        fault_list.len(),
         sep.revolutions,
         sep.nominal_circumference_m
     ));
-
-    let bar = ctx.progress_bar(plan.sections.len() as u64, "separating sections");
-    let d = separate_recording(
-        &samples,
-        &loaded.bad,
-        &model,
-        &settings,
-        &sep,
-        args.input.start,
-        &|done, _| bar.set_position(done as u64),
-    )
-    .with_context(what)?;
-    bar.finish_and_clear();
     ctx.progress(format_args!(
         "separated {} section(s), {} skipped",
         d.sections.len(),
@@ -307,7 +314,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
 
-    let faults = loaded.fault_reports();
+    let faults = stream::fault_reports(&fault_list);
     if args.json {
         let report = Report {
             sections: d
@@ -337,10 +344,10 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             },
             recording: RecordingJson {
                 path: args.input.recording.display().to_string(),
-                samples: samples.time_s.len(),
-                sample_rate_hz: samples.sample_rate_hz,
-                duration_s: loaded.rec.duration_s(),
-                position_source: position_source(loaded.rec.position_source),
+                samples: stats.rows,
+                sample_rate_hz: stats.sample_rate_hz,
+                duration_s: stats.duration_s,
+                position_source: position_source(stats.position_source),
                 first_position_m: first_m,
                 covered_end_m,
             },

@@ -116,13 +116,53 @@ fn derive_chunked(
     progress: &mut dyn FnMut(&Progress),
     chunk_rows: usize,
 ) -> anyhow::Result<(Derivation, Vec<Fault>, StreamStats)> {
-    let read_ctx = || format!("cannot use recording {}", path.display());
     let derive_ctx = || format!("cannot derive {}", path.display());
+    let sample_rate_hz = sample_rate_hz(path, opts)?;
+    let mut deriver =
+        StreamDeriver::new(settings, track, start_m, sample_rate_hz).with_context(derive_ctx)?;
+    let (faults, mut stats) = read_chunked(
+        path,
+        opts,
+        start_m,
+        progress,
+        chunk_rows,
+        &mut |t, a, x, bad, settled| deriver.push(t, a, x, bad, settled).with_context(derive_ctx),
+    )?;
+    stats.peak_buffered_samples = deriver.peak_buffered();
+    let derivation = deriver.finish().with_context(derive_ctx)?;
+    Ok((derivation, faults, stats))
+}
+
+/// What [`read_chunked`] hands each chunk to: (time s, accel m/s^2, position m, the chunk's
+/// faults as excluded runs, the settled index) -> sections completed.
+pub type ChunkSink<'a> =
+    dyn FnMut(&[f64], &[f64], &[f64], Vec<BadRange>, usize) -> anyhow::Result<usize> + 'a;
+
+/// The sample rate of the recording at `path` (read from its first rows).
+pub fn sample_rate_hz(path: &Path, opts: &ReadOptions) -> anyhow::Result<f64> {
+    Ok(RecordingReader::open(path, opts)
+        .with_context(|| format!("cannot use recording {}", path.display()))?
+        .sample_rate_hz())
+}
+
+/// Reads the recording at `path` in chunks of `chunk_rows` rows on a reader thread (one
+/// chunk ahead), clamps positions that go back to the furthest point reached (carried
+/// across chunks), and hands each chunk to `push` as (time, accel, position, its faults as
+/// excluded runs, the settled index); `push` returns how many sections it completed.
+/// Returns every fault (ordered by start index) and what was read (`peak_buffered_samples`
+/// is left 0 for the caller).
+pub fn read_chunked(
+    path: &Path,
+    opts: &ReadOptions,
+    start_m: Option<f64>,
+    progress: &mut dyn FnMut(&Progress),
+    chunk_rows: usize,
+    push: &mut ChunkSink<'_>,
+) -> anyhow::Result<(Vec<Fault>, StreamStats)> {
+    let read_ctx = || format!("cannot use recording {}", path.display());
     let mut reader = RecordingReader::open(path, opts).with_context(read_ctx)?;
     let sample_rate_hz = reader.sample_rate_hz();
     let position_source = reader.position_source();
-    let mut deriver =
-        StreamDeriver::new(settings, track, start_m, sample_rate_hz).with_context(derive_ctx)?;
     let mut faults: Vec<Fault> = Vec::new();
     let (mut first_t, mut last_t) = (f64::NAN, f64::NAN);
     let mut first_x = f64::NAN;
@@ -130,8 +170,8 @@ fn derive_chunked(
     let (mut prev_x, mut last_x) = (f64::NAN, f64::NAN);
     let (mut rows, mut chunks, mut sections) = (0, 0, 0);
     // Reading (parsing, fault scan, clamping) runs on its own thread, one chunk ahead of the
-    // derivation, so the two overlap; the channel holds one chunk, which bounds the memory
-    // to three chunks beside the deriver's buffer.
+    // processing, so the two overlap; the channel holds one chunk, which bounds the memory
+    // to three chunks beside the section buffer.
     let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Chunk, IoError>>(1);
     std::thread::scope(|scope| -> anyhow::Result<()> {
         scope.spawn(move || {
@@ -146,7 +186,7 @@ fn derive_chunked(
                     Err(e) => Err(e),
                 };
                 let failed = next.is_err();
-                // A closed channel means the derivation stopped on an error.
+                // A closed channel means the processing stopped on an error.
                 if tx.send(next).is_err() || failed {
                     break;
                 }
@@ -180,15 +220,13 @@ fn derive_chunked(
             chunks += 1;
             let bad: Vec<BadRange> = chunk.faults.iter().map(bad_range).collect();
             faults.append(&mut chunk.faults);
-            sections += deriver
-                .push(
-                    &chunk.time_s,
-                    &chunk.accel_mps2,
-                    &chunk.position_m,
-                    bad,
-                    chunk.settled_end,
-                )
-                .with_context(derive_ctx)?;
+            sections += push(
+                &chunk.time_s,
+                &chunk.accel_mps2,
+                &chunk.position_m,
+                bad,
+                chunk.settled_end,
+            )?;
             progress(&Progress {
                 rows,
                 elapsed_recording_s: last_t - first_t,
@@ -199,8 +237,6 @@ fn derive_chunked(
         Ok(())
     })?;
     faults.sort_by_key(|f| (f.start_index, f.end_index, f.kind));
-    let peak_buffered_samples = deriver.peak_buffered;
-    let derivation = deriver.finish().with_context(derive_ctx)?;
     let covered_end_m = if rows >= 2 {
         last_x + (last_x - prev_x)
     } else {
@@ -215,9 +251,9 @@ fn derive_chunked(
         format: RecordingFormat::from_path(path),
         first_position_m: first_x,
         covered_end_m,
-        peak_buffered_samples,
+        peak_buffered_samples: 0,
     };
-    Ok((derivation, faults, stats))
+    Ok((faults, stats))
 }
 
 /// Holds positions that go back (reversing faults) at the furthest point reached so far,
