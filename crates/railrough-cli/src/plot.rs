@@ -321,31 +321,19 @@ fn draw_line_plot<DB: DrawingBackend>(
     }
 }
 
-fn finish_line_plot<'a, DB, X>(
-    mut chart: ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
-    spec: &PlotSpec,
-    y: (f64, f64),
-) -> anyhow::Result<()>
+/// Draws every series of a line plot (solid, dashed or markers, finite points only) with
+/// its legend entry; returns whether any series has a name (so a legend is wanted).
+fn draw_series<'a, DB, X>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+    series: &[Series],
+) -> anyhow::Result<bool>
 where
     DB: DrawingBackend + 'a,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
-    chart
-        .configure_mesh()
-        .x_desc(&spec.x_label)
-        .y_desc(&spec.y_label)
-        .x_label_formatter(&tick_label)
-        .y_label_formatter(&tick_label)
-        .label_style(font(16))
-        .axis_desc_style(font(19))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(200, 200, 200))
-        .draw()
-        .map_err(err)?;
-
     let mut legend = false;
-    for s in &spec.series {
+    for s in series {
         let c = colour(s.colour);
         let pts = s
             .points
@@ -383,6 +371,33 @@ where
             };
         }
     }
+    Ok(legend)
+}
+
+fn finish_line_plot<'a, DB, X>(
+    mut chart: ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+    spec: &PlotSpec,
+    y: (f64, f64),
+) -> anyhow::Result<()>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    chart
+        .configure_mesh()
+        .x_desc(&spec.x_label)
+        .y_desc(&spec.y_label)
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
+        .label_style(font(16))
+        .axis_desc_style(font(19))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .draw()
+        .map_err(err)?;
+
+    let legend = draw_series(&mut chart, &spec.series)?;
 
     let marker_colour = RGBColor(120, 120, 120);
     for m in &spec.markers {
@@ -661,45 +676,7 @@ fn draw_wavelength_plot<DB: DrawingBackend>(
         .map_err(err)?;
     }
 
-    let mut legend = false;
-    for s in &spec.series {
-        let c = colour(s.colour);
-        let pts = s
-            .points
-            .iter()
-            .copied()
-            .filter(|(a, b)| a.is_finite() && b.is_finite());
-        let stroke = c.stroke_width(2);
-        let anno = match s.style {
-            LineStyle::Solid => chart
-                .draw_series(LineSeries::new(pts, stroke))
-                .map_err(err)?,
-            LineStyle::Dashed => chart
-                .draw_series(DashedLineSeries::new(pts, 8, 5, stroke))
-                .map_err(err)?,
-            LineStyle::Markers => chart
-                .draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))
-                .map_err(err)?,
-        };
-        if !s.name.is_empty() {
-            legend = true;
-            let anno = anno.label(s.name.clone());
-            let line = c.stroke_width(2);
-            match s.style {
-                LineStyle::Solid => {
-                    anno.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line))
-                }
-                LineStyle::Dashed => anno.legend(move |(x, y)| {
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (8, 0)], line)
-                        + PathElement::new(vec![(13, 0), (20, 0)], line)
-                }),
-                LineStyle::Markers => {
-                    anno.legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()))
-                }
-            };
-        }
-    }
+    let legend = draw_series(&mut chart, &spec.series)?;
     let marker_colour = RGBColor(120, 120, 120);
     for m in &spec.markers {
         chart
