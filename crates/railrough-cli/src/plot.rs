@@ -321,6 +321,57 @@ fn draw_line_plot<DB: DrawingBackend>(
     }
 }
 
+/// Draws a line plot's series, its vertical markers (dashed, labelled at the top; markers
+/// at non-finite positions are left out) and, when a series is named, the legend at `pos`.
+fn draw_overlays<'a, DB, X>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
+    spec: &PlotSpec,
+    y: (f64, f64),
+    pos: SeriesLabelPosition,
+) -> anyhow::Result<()>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    let legend = draw_series(chart, &spec.series)?;
+
+    let marker_colour = RGBColor(120, 120, 120);
+    for m in &spec.markers {
+        if !m.x.is_finite() {
+            continue;
+        }
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(m.x, y.0), (m.x, y.1)],
+                6,
+                4,
+                marker_colour.stroke_width(1),
+            ))
+            .map_err(err)?;
+        // Label just inside the top of the plot, to the right of the line (pixel offset).
+        let label = EmptyElement::at((m.x, y.1))
+            + Text::new(
+                m.label.clone(),
+                (6, 8),
+                font(16).color(&RGBColor(60, 60, 60)),
+            );
+        chart.draw_series(std::iter::once(label)).map_err(err)?;
+    }
+
+    if legend {
+        chart
+            .configure_series_labels()
+            .position(pos)
+            .label_font(font(16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
 /// Draws every series of a line plot (solid, dashed or markers, finite points only) with
 /// its legend entry; returns whether any series has a name (so a legend is wanted).
 fn draw_series<'a, DB, X>(
@@ -397,42 +448,7 @@ where
         .draw()
         .map_err(err)?;
 
-    let legend = draw_series(&mut chart, &spec.series)?;
-
-    let marker_colour = RGBColor(120, 120, 120);
-    for m in &spec.markers {
-        if !m.x.is_finite() {
-            continue;
-        }
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(m.x, y.0), (m.x, y.1)],
-                6,
-                4,
-                marker_colour.stroke_width(1),
-            ))
-            .map_err(err)?;
-        // Label just inside the top of the plot, to the right of the line (pixel offset).
-        let label = EmptyElement::at((m.x, y.1))
-            + Text::new(
-                m.label.clone(),
-                (6, 8),
-                font(16).color(&RGBColor(60, 60, 60)),
-            );
-        chart.draw_series(std::iter::once(label)).map_err(err)?;
-    }
-
-    if legend {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(font(16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()
-            .map_err(err)?;
-    }
-    Ok(())
+    draw_overlays(&mut chart, spec, y, SeriesLabelPosition::LowerRight)
 }
 
 fn draw_heatmap<DB: DrawingBackend>(
@@ -676,36 +692,7 @@ fn draw_wavelength_plot<DB: DrawingBackend>(
         .map_err(err)?;
     }
 
-    let legend = draw_series(&mut chart, &spec.series)?;
-    let marker_colour = RGBColor(120, 120, 120);
-    for m in &spec.markers {
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(m.x, y.0), (m.x, y.1)],
-                6,
-                4,
-                marker_colour.stroke_width(1),
-            ))
-            .map_err(err)?;
-        let label = EmptyElement::at((m.x, y.1))
-            + Text::new(
-                m.label.clone(),
-                (6, 8),
-                font(16).color(&RGBColor(60, 60, 60)),
-            );
-        chart.draw_series(std::iter::once(label)).map_err(err)?;
-    }
-    if legend {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(font(16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()
-            .map_err(err)?;
-    }
-    Ok(())
+    draw_overlays(&mut chart, spec, y, SeriesLabelPosition::UpperRight)
 }
 
 #[cfg(test)]
