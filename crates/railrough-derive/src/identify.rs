@@ -49,12 +49,7 @@ pub fn identify_section(
     settings: &DeriveSettings,
     fit: &IdentifySettings,
 ) -> Result<IdentifiedSection, SkippedSection> {
-    let skip = |reason: String| SkippedSection {
-        start_m: span.start_m,
-        end_m: span.end_m,
-        length_m: span.end_m - span.start_m,
-        reason,
-    };
+    let skip = |reason: String| span.skipped(reason);
     let avg = deriver
         .average(
             span,

@@ -119,6 +119,18 @@ pub struct SectionSpan {
     pub end_m: f64,
 }
 
+impl SectionSpan {
+    /// This section, reported as skipped for `reason`.
+    pub fn skipped(&self, reason: String) -> SkippedSection {
+        SkippedSection {
+            start_m: self.start_m,
+            end_m: self.end_m,
+            length_m: self.end_m - self.start_m,
+            reason,
+        }
+    }
+}
+
 /// A stretch of the recording that is not in the output, with the reason.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SkippedSection {

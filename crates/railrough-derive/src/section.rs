@@ -525,12 +525,7 @@ impl Deriver {
                 data.sample_rate_hz,
                 settings,
             ))),
-            Err(reason) => SectionOutcome::Skipped(SkippedSection {
-                start_m: span.start_m,
-                end_m: span.end_m,
-                length_m: span.end_m - span.start_m,
-                reason,
-            }),
+            Err(reason) => SectionOutcome::Skipped(span.skipped(reason)),
         }
     }
 }

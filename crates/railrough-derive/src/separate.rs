@@ -787,12 +787,7 @@ pub fn separate_section(
     settings: &DeriveSettings,
     sep: &SeparateSettings,
 ) -> Result<SeparatedSection, SkippedSection> {
-    let skip = |reason: String| SkippedSection {
-        start_m: span.start_m,
-        end_m: span.end_m,
-        length_m: span.end_m - span.start_m,
-        reason,
-    };
+    let skip = |reason: String| span.skipped(reason);
     sep.validate().map_err(|e| skip(e.to_string()))?;
     settings.validate().map_err(|e| skip(e.to_string()))?;
     if data.position_m.len() < 64 {
