@@ -674,6 +674,7 @@ pub fn simulate_track(
         .map(|d| d.expect("contact-bay nodes are interior"))
         .collect();
     let columns = beam.columns(&contact_dofs);
+    let support = TrackStepper::column_support(&columns);
     let shift_map = track.shift_map();
 
     let roughness = |x: f64| -> Result<f64, DynamicsError> {
@@ -770,10 +771,10 @@ pub fn simulate_track(
             let e_loc = l1.element - first_node;
             let c0 = 2 * e_loc;
             let z = [
-                &columns[c0][..],
-                &columns[c0 + 1][..],
-                &columns[c0 + 2][..],
-                &columns[c0 + 3][..],
+                &columns[c0][support.clone()],
+                &columns[c0 + 1][support.clone()],
+                &columns[c0 + 2][support.clone()],
+                &columns[c0 + 3][support.clone()],
             ];
             let mut s_b = 0.0;
             let mut u_c = 0.0;
@@ -789,7 +790,7 @@ pub fn simulate_track(
             let d_p = vehicle.y[0] + dy_w - u_c - p0 * s_rail + delta;
             let (f, l) = law.solve(d_p, vehicle.wheel_compliance() + s_rail);
             let f1 = p0 + f;
-            beam.finish(z, l1.shape.map(|s| s * f1), coef);
+            beam.finish(z, support.start, l1.shape.map(|s| s * f1), coef);
             vehicle.finish(f, coef);
             force = f;
             lost = l;

@@ -8,7 +8,7 @@
 //! serial part of every time step.
 
 use crate::error::DynamicsError;
-use crate::mem::banded::BandedMatrix;
+use crate::mem::banded::{BandedMatrix, RowSource};
 
 /// A = L D L^T with L unit lower triangular of band b.
 #[derive(Debug, Clone)]
@@ -161,31 +161,64 @@ impl BandedLdl {
         for (x, d) in r.iter_mut().zip(&self.inv_d) {
             *x *= d;
         }
-        // Backward sweep; the last B rows have fewer terms.
-        let mut next = 0.0;
-        for i in (n - B..n).rev() {
-            let row = &self.upper[i * B..(i + 1) * B];
-            let kmax = n - 1 - i;
-            let mut s = r[i];
-            for k in (2..=kmax).rev() {
-                s -= row[k - 1] * r[i + k];
+        self.backward_fixed::<B>(r);
+    }
+
+    /// Solves A x = r into `x` for band B (> 0, n > 2 B), with the right-hand side given row
+    /// by row: `rows.row(i)` is called once for each i in increasing order, as the forward
+    /// sweep reaches it, so that its independent arithmetic overlaps the sweep's serial
+    /// chain (y_i needs y_{i-1}) instead of being a separate pass over memory.
+    ///
+    /// # Panics
+    /// If the band is not B, n <= 2 B, or `x` does not have length n.
+    #[inline(always)]
+    pub fn solve_rows<const B: usize, R: RowSource>(&self, rows: &R, x: &mut [f64]) {
+        let n = self.n;
+        assert!(
+            self.b == B && B > 0 && n > 2 * B,
+            "band or order unfit for the kernel"
+        );
+        assert_eq!(x.len(), n, "solution has the wrong length");
+        // hist[k - 1] = y_{i-k}; the rows before the first are zero, as are the entries of
+        // L there.
+        let mut hist = [0.0; B];
+        for ((i, xi), (row, d)) in x
+            .iter_mut()
+            .enumerate()
+            .zip(self.lower.chunks_exact(B).zip(&self.inv_d))
+        {
+            let mut s = rows.row(i);
+            for k in (2..=B).rev() {
+                s -= row[k - 1] * hist[k - 1];
             }
-            if kmax >= 1 {
-                s -= row[0] * next;
+            s -= row[0] * hist[0];
+            for k in (1..B).rev() {
+                hist[k] = hist[k - 1];
             }
-            r[i] = s;
-            next = s;
+            hist[0] = s;
+            *xi = s * d;
         }
-        for i in (0..n - B).rev() {
-            let row = &self.upper[i * B..(i + 1) * B];
-            let ahead = &r[i + 1..i + 1 + B];
-            let mut s = r[i];
+        self.backward_fixed::<B>(x);
+    }
+
+    /// The backward sweep L^T x = D^-1 y of `solve_fixed` (r holds D^-1 y on entry). The
+    /// last B solution values are kept in registers (`ahead`) rather than read back from
+    /// `r` just after being stored, which would put a store-to-load forwarding on the chain.
+    #[inline(always)]
+    fn backward_fixed<const B: usize>(&self, r: &mut [f64]) {
+        // ahead[k - 1] = x_{i+k}; zero past the last row, as are the entries of L there.
+        let mut ahead = [0.0; B];
+        for (ri, row) in r.iter_mut().zip(self.upper.chunks_exact(B)).rev() {
+            let mut s = *ri;
             for k in (2..=B).rev() {
                 s -= row[k - 1] * ahead[k - 1];
             }
-            s -= row[0] * next;
-            r[i] = s;
-            next = s;
+            s -= row[0] * ahead[0];
+            for k in (1..B).rev() {
+                ahead[k] = ahead[k - 1];
+            }
+            ahead[0] = s;
+            *ri = s;
         }
     }
 }
@@ -229,6 +262,48 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn row_by_row_solve_matches_the_in_place_solve() {
+        // solve_rows (the right-hand side made inside the forward sweep) against
+        // solve_in_place for every band with a dedicated kernel; the arithmetic is the
+        // same, so they agree to a few roundings.
+        struct Given(Vec<f64>);
+        impl RowSource for Given {
+            fn row(&self, i: usize) -> f64 {
+                self.0[i]
+            }
+        }
+        fn check<const B: usize>(n: usize) {
+            let mut a = BandedMatrix::zeros(n, B, B);
+            for i in 0..n {
+                for j in i.saturating_sub(B)..i {
+                    let v = ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.5;
+                    a.set(i, j, v);
+                    a.set(j, i, v);
+                }
+                a.set(i, i, 2.0 * B as f64 + 1.0 + (i % 3) as f64);
+            }
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let ldl = BandedLdl::factor(&a).expect("SPD");
+            let mut x = rhs.clone();
+            ldl.solve_in_place(&mut x);
+            let mut y = vec![0.0; n];
+            ldl.solve_rows::<B, _>(&Given(rhs), &mut y);
+            for (p, q) in x.iter().zip(&y) {
+                assert!(
+                    (p - q).abs() <= 1e-14 * q.abs().max(1.0),
+                    "n {n} b {B}: {p} {q}"
+                );
+            }
+        }
+        check::<3>(40);
+        check::<4>(9);
+        check::<4>(101);
+        check::<5>(30);
+        check::<7>(57);
+        check::<8>(40);
     }
 
     #[test]

@@ -170,6 +170,139 @@ impl<T: BandScalar> BandedMatrix<T> {
     }
 }
 
+/// A right-hand side produced row by row ([`Band3Factors::solve_rows`]).
+pub(crate) trait RowSource {
+    /// Row i of the right-hand side.
+    fn row(&self, i: usize) -> f64;
+}
+
+/// LU factors without row interchanges of a matrix with kl = ku = 3, laid out for the
+/// time-stepping kernel of the moving-element beam.
+///
+/// Partial pivoting compares rows of different units (a deflection row against a rotation
+/// row) and on the graded mesh does interchange some, which doubles U's band. The beam's
+/// effective Newmark matrix does not need it: its symmetric part is positive definite (the
+/// skew-symmetric convective terms are of relative order v / v_crit), and Gaussian
+/// elimination of such a matrix without interchanges has positive pivots and no growth to
+/// speak of. [`Band3Factors::factor`] refuses a matrix on which that fails, and the caller
+/// keeps the pivoted [`BandedLu`] as the reference and the fallback.
+#[derive(Debug, Clone)]
+pub(crate) struct Band3Factors {
+    /// Column j of L below the diagonal: `lower[j][p]` = L(j + 1 + p, j), zero past the
+    /// last row.
+    lower: Vec<[f64; 3]>,
+    /// Column j of U above the diagonal, each entry divided by the pivot of its row:
+    /// `upper[j][p]` = U(j - 3 + p, j) / U(j - 3 + p, j - 3 + p), zero before the first row.
+    upper: Vec<[f64; 3]>,
+    /// 1 / U(j, j).
+    inv_diag: Vec<f64>,
+}
+
+impl Band3Factors {
+    /// Order below which [`Band3Factors::factor`] declines (the kernel's windows need it).
+    const MIN_ORDER: usize = 8;
+
+    /// Factorises `a` (kl = ku = 3) without row interchanges; None if the band is not 3/3,
+    /// the order is below 8, or a pivot is not finite and positive.
+    pub fn factor(a: &BandedMatrix<f64>) -> Option<Self> {
+        let n = a.n();
+        if a.kl() != 3 || a.ku() != 3 || n < Self::MIN_ORDER {
+            return None;
+        }
+        // w[j][3 + d] = A(j, j + d), d = -3..=3, updated in place to L (d < 0) and U.
+        let mut w: Vec<[f64; 7]> = (0..n)
+            .map(|j| {
+                std::array::from_fn(|q| {
+                    let c = (j + q).checked_sub(3).filter(|&c| c < n);
+                    c.map_or(0.0, |c| a.get(j, c))
+                })
+            })
+            .collect();
+        let mut lower = vec![[0.0; 3]; n];
+        let mut inv_diag = vec![0.0; n];
+        for j in 0..n {
+            let pivot = w[j][3];
+            if !(pivot.is_finite() && pivot > 0.0) {
+                return None;
+            }
+            let rpiv = 1.0 / pivot;
+            inv_diag[j] = rpiv;
+            let urow = w[j];
+            for p in 1..=3.min(n - 1 - j) {
+                let i = j + p;
+                // Row i holds A(i, j) at w[i][3 - p].
+                let l = w[i][3 - p] * rpiv;
+                lower[j][p - 1] = l;
+                for d in 1..=3 {
+                    // A(i, j + d) -= l U(j, j + d); column j + d sits at w[i][3 + d - p].
+                    w[i][3 + d - p] -= l * urow[3 + d];
+                }
+            }
+        }
+        let upper = (0..n)
+            .map(|j| {
+                std::array::from_fn(|p| {
+                    (j + p).checked_sub(3).map_or(0.0, |i| {
+                        // U(i, j) with j - i = 3 - p.
+                        w[i][3 + 3 - p] * inv_diag[i]
+                    })
+                })
+            })
+            .collect();
+        Some(Band3Factors {
+            lower,
+            upper,
+            inv_diag,
+        })
+    }
+
+    /// Order of the factorised matrix.
+    pub fn n(&self) -> usize {
+        self.inv_diag.len()
+    }
+
+    /// Solves A x = r into `x`, with the right-hand side given row by row: `rows.row(i)` is
+    /// called once for each i in increasing order, a few rows before the forward sweep
+    /// reaches it, so that its cost overlaps the sweep's serial chain.
+    ///
+    /// # Panics
+    /// If `x` does not have length n.
+    #[inline(always)]
+    pub fn solve_rows<R: RowSource>(&self, rows: &R, x: &mut [f64]) {
+        let row = |i: usize| rows.row(i);
+        let n = self.n();
+        assert_eq!(x.len(), n, "solution has the wrong length");
+        // Forward sweep (L y = r): (w0, w1, w2, w3) = rows j..=j + 3, partly eliminated;
+        // x[j] = y_j / U(j, j).
+        let (mut w0, mut w1, mut w2, mut w3) = (row(0), row(1), row(2), row(3));
+        for (j, (xj, (l, d))) in x
+            .iter_mut()
+            .zip(self.lower.iter().zip(&self.inv_diag))
+            .enumerate()
+        {
+            let y = w0;
+            *xj = y * d;
+            w0 = w1 - l[0] * y;
+            w1 = w2 - l[1] * y;
+            w2 = w3 - l[2] * y;
+            w3 = if j + 4 < n { row(j + 4) } else { 0.0 };
+        }
+        // Backward sweep with the pivot-scaled U: s = x_j, (h1, h2, h3) = rows j - 1,
+        // j - 2, j - 3, partly reduced.
+        let mut s = x[n - 1];
+        let (mut h1, mut h2, mut h3) = (x[n - 2], x[n - 3], x[n - 4]);
+        for j in (0..n).rev() {
+            x[j] = s;
+            let u = self.upper[j];
+            let next = h1 - u[2] * s;
+            h1 = h2 - u[1] * s;
+            h2 = h3 - u[0] * s;
+            h3 = if j >= 4 { x[j - 4] } else { 0.0 };
+            s = next;
+        }
+    }
+}
+
 /// The LU factors of a [`BandedMatrix`]: P A = L U.
 #[derive(Debug, Clone)]
 pub struct BandedLu<T> {
@@ -388,5 +521,73 @@ impl<T: BandScalar> BandedLu<T> {
         let mut x = b.to_vec();
         self.solve_in_place(&mut x);
         x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A right-hand side held in a vector.
+    struct Given<'a>(&'a [f64]);
+
+    impl RowSource for Given<'_> {
+        fn row(&self, i: usize) -> f64 {
+            self.0[i]
+        }
+    }
+
+    /// A kl = ku = 3 matrix with a positive-definite symmetric part (a symmetric,
+    /// diagonally dominant band) plus a skew-symmetric part of relative size `skew`, the
+    /// structure of the moving-element beam's effective matrix; the rows alternate in scale
+    /// by `row_scale` like its deflection and rotation rows.
+    fn beam_like(n: usize, skew: f64, row_scale: f64) -> BandedMatrix<f64> {
+        let mut a = BandedMatrix::zeros(n, 3, 3);
+        let scale = |i: usize| if i % 2 == 0 { 1.0 } else { row_scale };
+        for i in 0..n {
+            for j in i.saturating_sub(3)..i {
+                let sym = ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.5;
+                let asym = skew * (((i * 5 + j) % 7) as f64 / 7.0 - 0.5);
+                a.set(i, j, (sym + asym) * scale(i) * scale(j));
+                a.set(j, i, (sym - asym) * scale(i) * scale(j));
+            }
+            a.set(i, i, (7.0 + (i % 3) as f64) * scale(i) * scale(i));
+        }
+        a
+    }
+
+    #[test]
+    fn unpivoted_band3_solve_matches_the_pivoted_lu() {
+        // Row scales 1e-2 make the pivoted LU interchange rows, as on the graded mesh; the
+        // unpivoted factors must still give the same solution to rounding (1e-12 of the
+        // solution's size: the matrices are well conditioned).
+        for (n, skew, row_scale) in [
+            (8, 0.0, 1.0),
+            (9, 0.1, 1.0),
+            (40, 0.3, 1e-2),
+            (301, 0.1, 0.05),
+        ] {
+            let a = beam_like(n, skew, row_scale);
+            let f = Band3Factors::factor(&a).expect("positive-definite symmetric part");
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut x = vec![0.0; n];
+            f.solve_rows(&Given(&rhs), &mut x);
+            let y = a.lu().expect("non-singular").solve(&rhs);
+            let size = y.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            for (p, q) in x.iter().zip(&y) {
+                assert!((p - q).abs() <= 1e-12 * size, "n {n}: {p} {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn unpivoted_band3_factor_declines_what_it_cannot_do() {
+        // An indefinite matrix (a negative pivot), a matrix of another band, and one too
+        // small for the kernel's windows.
+        let mut a = beam_like(12, 0.0, 1.0);
+        a.set(5, 5, -7.0);
+        assert!(Band3Factors::factor(&a).is_none());
+        assert!(Band3Factors::factor(&BandedMatrix::zeros(12, 2, 2)).is_none());
+        assert!(Band3Factors::factor(&beam_like(7, 0.0, 1.0)).is_none());
     }
 }
