@@ -1,4 +1,4 @@
-//! Writes a long synthetic recording for the memory and throughput checks of issue 9 (see
+//! Writes a long synthetic recording for the memory and throughput checks (see
 //! reference/bench/README.md): `time_s,position_m,accel_mps2` at a constant speed, the
 //! acceleration a seeded, low-pass filtered Gaussian noise plus a 60 Hz tone (a P2-like
 //! resonance), with optional faults of every kind.

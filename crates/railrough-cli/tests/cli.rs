@@ -79,7 +79,7 @@ fn model_json_gives_p2_of_table1() {
     let p2 = &doc["p2"];
     let f_acc = p2["accel_peak_hz"].as_f64().unwrap();
     let f_disp = p2["displacement_peak_hz"].as_f64().unwrap();
-    // domain.md 8: 63.66 Hz and 61.85 Hz; the issue asks for 0.05 Hz.
+    // domain.md 8: 63.66 Hz and 61.85 Hz; the acceptance criterion is 0.05 Hz.
     assert!((f_acc - 63.66).abs() < 0.05, "{f_acc}");
     assert!((f_disp - 61.85).abs() < 0.05, "{f_disp}");
     // lambda = v / f at the default 20 m/s; 1e-12 relative is rounding only.

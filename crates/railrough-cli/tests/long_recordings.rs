@@ -1,4 +1,4 @@
-//! Imperfect recordings through `railrough derive` (issue 9): every fault kind inside an
+//! Imperfect recordings through `railrough derive`: every fault kind inside an
 //! otherwise usable recording is reported (in `faults`, and as excluded segments or skipped
 //! sections with the reason), never a panic; fatal inputs exit 1 with one or two lines on
 //! standard error; usage errors exit 2. With the `parquet` feature, the same recording as

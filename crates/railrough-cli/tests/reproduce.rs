@@ -1,4 +1,4 @@
-//! `railrough reproduce` end to end: the figures the issue judges, from the binary.
+//! `railrough reproduce` end to end: the figures of the paper's experiments, from the binary.
 
 use std::process::Command;
 
@@ -31,7 +31,7 @@ fn reproduce_meets_the_papers_results_and_writes_its_figures() {
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
     let s: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
 
-    // Issue 8's judgement, figure by figure.
+    // The acceptance criteria, figure by figure.
     let p2 = number(&s, &["p2_hz"]);
     assert!((61.0..=63.0).contains(&p2), "P2 {p2} Hz");
     let exact = number(&s, &["fig1b", "max_error_db_exact"]);

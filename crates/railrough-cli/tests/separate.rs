@@ -179,7 +179,7 @@ fn json_follows_the_interface_and_matches_the_library() {
         let c = &s["circumference"];
         // The wheel is 4 mm larger than the model's: the estimate finds it (12.6 mm
         // longer) and is used. Six revolutions make the energy peak three times wider than
-        // eighteen; 0.2 mm (issue 7's tolerance) is still 40 times the error measured at
+        // eighteen; 0.2 mm (the acceptance tolerance) is still 40 times the error measured at
         // eighteen (derive crate, separate_e2e).
         assert_eq!(c["used_estimate"], Value::Bool(true), "{c}");
         let used = f(&c["used_m"]);

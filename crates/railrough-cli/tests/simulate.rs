@@ -236,7 +236,7 @@ fn sinusoidal_rail_profile_gives_h_times_amplitude() {
         for ((lambda, a), got) in waves.iter().zip(amps) {
             let h = transfer_function(&model, 2.0 * PI * v / lambda).norm();
             let err_db = 20.0 * (got / (h * a)).log10();
-            // The issue asks for 0.5 dB here. The simulator itself reproduces |H| within
+            // The acceptance criterion here is 0.5 dB. The simulator itself reproduces |H| within
             // 0.03 dB (railrough-dynamics tests) and this run gives 0.016 dB at 100 mm and
             // 0.002 dB at 16 mm, so 0.1 dB still catches any unit, sign, phase or
             // interpolation mistake in the CLI's handling of the profile.

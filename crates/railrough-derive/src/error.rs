@@ -33,8 +33,8 @@ pub enum DeriveError {
     },
     /// The start lies at or beyond the end of the covered track.
     #[error(
-        "--start {start_m} m lies beyond the recording, which covers {first_m:.2}-{end_m:.2} m \
-         of track"
+        "the start of the first section, {start_m} m, lies beyond the recording, which covers \
+         {first_m:.2}-{end_m:.2} m of track"
     )]
     StartBeyondEnd {
         start_m: f64,

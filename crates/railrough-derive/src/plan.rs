@@ -132,7 +132,7 @@ impl SectionSpan {
 }
 
 /// A stretch of the recording that is not in the output, with the reason.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct SkippedSection {
     /// Start position, m.
     pub start_m: f64,

@@ -191,7 +191,7 @@ impl TrackSource {
 }
 
 /// A segment left out of a section's average.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ExcludedSegment {
     /// Segment number within the section.
     pub index: usize,
@@ -201,7 +201,7 @@ pub struct ExcludedSegment {
 }
 
 /// One one-third-octave band of a derived spectrum.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct BandLevel {
     /// Nominal centre wavelength, m.
     pub wavelength_m: f64,
@@ -214,7 +214,7 @@ pub struct BandLevel {
 }
 
 /// Narrowband one-sided PSD on the wavenumber grid j * dk, j = 1..
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Narrowband {
     /// Grid spacing, cycles/m (1 / segment length).
     pub dk_cpm: f64,

@@ -177,7 +177,7 @@ impl SeparateSettings {
 }
 
 /// The circumference used, and how it was found.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct CircumferenceReport {
     /// pi D from the model file or the command line, m.
     pub nominal_m: f64,
@@ -211,7 +211,7 @@ pub struct CircumferenceReport {
 /// per revolution of a harmonic (e = 0.02: 64 % of it leaked, the rail band is low; e =
 /// 0.05: only 1.2 % leaked, the warning is cautious); one exactly on a harmonic (e = 0) is
 /// invisible to any synchronous method.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct CombRejection {
     /// Nominal centre wavelength, m.
     pub wavelength_m: f64,
@@ -241,20 +241,20 @@ pub struct CombRejection {
 pub const LEAK_WARNING_DB: f64 = -6.0;
 
 /// Band levels of one component.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ComponentBands {
     pub bands: Vec<BandLevel>,
     /// Bands whose level is a floor, by nominal wavelength, m: for the wheel, where the leak
     /// correction would leave less than [`WHEEL_FLOOR_SHARE`] of the raw estimate (an upper
     /// bound); for the PSD subtraction, where nothing was left ([`PSD_SUBTRACTION_FLOOR_DB`]
     /// below the combined).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub floored_m: Vec<f64>,
 }
 
 /// Narrowband roughness PSDs of a separated section, as derived (no leak correction), in
 /// m^2/(cycle/m) on the wavenumber lines `j dk`, j = 1..
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Default, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct SeparatedNarrowband {
     /// Line spacing, cycles/m (1 / segment length).
     pub dk_cpm: f64,

@@ -78,7 +78,7 @@ impl LineFit {
 }
 
 /// A line found in a section and subtracted.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct SleeperLine {
     /// Harmonic number n.
     pub harmonic: usize,
@@ -93,7 +93,7 @@ pub struct SleeperLine {
 }
 
 /// What the sleeper-passing handling did to a section.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct SleeperPassing {
     /// Sleeper spacing d from the model, m.
     pub spacing_m: f64,

@@ -317,6 +317,12 @@ pub enum IoError {
     #[error("{origin}this build reads no Parquet files; rebuild with `--features parquet` (cargo build --release --features parquet) or convert the recording to CSV")]
     ParquetUnsupported { origin: Origin },
 
+    /// The columns of a recording held in memory have different lengths.
+    #[error("the recording's columns have different lengths ({}); every column needs one value per sample", lengths.iter().map(|(c, n)| format!("{c}: {n}")).collect::<Vec<_>>().join(", "))]
+    ColumnLengths {
+        lengths: Vec<(&'static str, usize)>,
+    },
+
     /// Columns handed to a writer have different lengths.
     #[error("cannot write {what}: the columns have different lengths ({lengths:?})")]
     LengthMismatch {
@@ -361,7 +367,7 @@ impl IoError {
             | Parquet { origin, .. }
             | ColumnType { origin, .. }
             | ParquetUnsupported { origin } => Some(origin),
-            InvalidOption { .. } | LengthMismatch { .. } => None,
+            InvalidOption { .. } | ColumnLengths { .. } | LengthMismatch { .. } => None,
         }
     }
 
@@ -395,7 +401,7 @@ impl IoError {
             | Parquet { origin, .. }
             | ColumnType { origin, .. }
             | ParquetUnsupported { origin } => Some(origin),
-            InvalidOption { .. } | LengthMismatch { .. } => None,
+            InvalidOption { .. } | ColumnLengths { .. } | LengthMismatch { .. } => None,
         }
     }
 

@@ -91,6 +91,7 @@
 //! the table and key. [`parse_model_from_table`] reads the model part of a larger file
 //! (the simulation file). [`model_to_toml`] writes a model that reads back bit for bit.
 
+mod arrays;
 mod error;
 mod faults;
 mod measurement;
@@ -98,9 +99,11 @@ mod model;
 #[cfg(feature = "parquet")]
 mod parquet;
 mod recording;
+mod resolution;
 mod text;
 mod write;
 
+pub use arrays::{ArraySource, Arrays, SampleTimes};
 pub use error::{IoError, Origin};
 pub use faults::{
     scan_faults, scan_faults_with, Fault, FaultKind, FaultOptions, FaultScanner, JUMP_MIN_M,

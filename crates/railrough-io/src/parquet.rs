@@ -42,7 +42,7 @@ use crate::error::{IoError, Origin};
 use crate::recording::{
     columns, find_column, non_finite, RawRow, ReadOptions, Recording, RecordingReader, RowSource,
 };
-use crate::text::parse_number;
+use crate::resolution::note_resolution;
 
 /// Rows per record batch: about what one CSV block holds, so both formats need the same
 /// memory.
@@ -381,94 +381,6 @@ impl BatchRows {
     /// when it does not (one multiply, round and divide), which is nearly every row: the
     /// finest resolution settles within the first rows.
     fn note_resolution(&mut self, t: f64) {
-        let e = self.t_res_exp;
-        if e < -(POW10.len() as i32 - 1) {
-            // Below 1e-22 s a resolution changes no tolerance.
-            return;
-        }
-        if prints_at(t, e, self.time_single) != Some(true) {
-            let printed = printed_exponent(t, self.time_single);
-            self.t_res_exp = self.t_res_exp.min(printed);
-        }
-    }
-}
-
-/// Exact powers of ten (1e22 is the largest exactly representable in an f64).
-const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-];
-
-/// Whether `t` prints with its last digit at 10^e or coarser: whether the multiple of 10^e
-/// nearest `t` reads back as `t`. The multiple `m 10^e` is read back exactly as a parser
-/// would (Clinger: `m` and 10^|e| are exact doubles and one operation rounds correctly);
-/// `None` when 10^e is not an exact double. For float32 times the comparison is in float32.
-fn prints_at(t: f64, e: i32, single: bool) -> Option<bool> {
-    let p = *POW10.get(usize::try_from(e.unsigned_abs()).ok()?)?;
-    let scaled = if e < 0 { t * p } else { t / p };
-    if !scaled.is_finite() {
-        return None;
-    }
-    if scaled.abs() > 9_007_199_254_740_992.0 {
-        // 10^e is below the spacing of doubles at t, so some multiple of it lies within
-        // half a spacing of t and reads back as t.
-        return Some(true);
-    }
-    let m = scaled.round();
-    let back = if e < 0 { m / p } else { m * p };
-    Some(if single {
-        (back as f32).to_bits() == (t as f32).to_bits()
-    } else {
-        back.to_bits() == t.to_bits() || (back == 0.0 && t == 0.0)
-    })
-}
-
-/// The decimal exponent of the last digit of `t` printed shortest round-trip (as Rust's and
-/// Python's float formatting print it), in the precision it is stored in.
-fn printed_exponent(t: f64, single: bool) -> i32 {
-    let text = if single {
-        format!("{:e}", t as f32)
-    } else {
-        format!("{t:e}")
-    };
-    parse_number(text.as_bytes()).map_or(0, |(_, e)| e)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn printed_exponent_is_the_last_digit_of_the_shortest_text() {
-        assert_eq!(printed_exponent(3.90625e-5, false), -10);
-        assert_eq!(printed_exponent(0.000039, false), -6);
-        assert_eq!(printed_exponent(12.0, false), 0);
-        assert_eq!(printed_exponent(120.0, false), 1);
-        assert_eq!(printed_exponent(0.0, false), 0);
-        assert_eq!(printed_exponent(f64::from(0.1f32), true), -1);
-        assert_eq!(printed_exponent(f64::from(0.1f32), false), -17);
-    }
-
-    #[test]
-    fn prints_at_agrees_with_the_shortest_text() {
-        // 1 us steps as `%.6f` prints them: coarse enough at 1e-6, not at 1e-5.
-        let t = 123.456789;
-        assert_eq!(prints_at(t, -6, false), Some(true));
-        assert_eq!(prints_at(t, -5, false), Some(false));
-        assert_eq!(prints_at(t, -7, false), Some(true));
-        // An exact binary fraction needs all its digits.
-        assert_eq!(prints_at(3.90625e-5, -10, false), Some(true));
-        assert_eq!(prints_at(3.90625e-5, -9, false), Some(false));
-        assert_eq!(prints_at(1.0, 30, false), None);
-        for (i, t) in [0.0, 1e-3, 0.1 + 0.2, 7.0 / 25_600.0, 3600.123456]
-            .into_iter()
-            .enumerate()
-        {
-            let e = printed_exponent(t, false);
-            assert_eq!(prints_at(t, e, false), Some(true), "case {i}: {t} at {e}");
-            if t != 0.0 {
-                assert_eq!(prints_at(t, e + 1, false), Some(false), "case {i}: {t}");
-            }
-        }
+        note_resolution(&mut self.t_res_exp, t, self.time_single);
     }
 }

@@ -283,6 +283,8 @@ pub(crate) enum RowSource<R: Read> {
     Csv(LineReader<R>),
     #[cfg(feature = "parquet")]
     Parquet(Box<crate::parquet::BatchRows>),
+    /// Columns in memory: the source and what makes its rows (see [`crate::arrays`]).
+    Arrays(R, crate::arrays::ArrayRowsFn<R>),
 }
 
 impl<R: Read> RowSource<R> {
@@ -291,6 +293,7 @@ impl<R: Read> RowSource<R> {
             RowSource::Csv(lines) => Some(lines),
             #[cfg(feature = "parquet")]
             RowSource::Parquet(_) => None,
+            RowSource::Arrays(..) => None,
         }
     }
 }
@@ -719,6 +722,18 @@ impl<R: Read> RecordingReader<R> {
         #[cfg(feature = "parquet")]
         if let RowSource::Parquet(batches) = &mut self.rows {
             let Some((rows, error)) = batches.next_rows(&self.origin)? else {
+                return Ok(false);
+            };
+            for row in rows {
+                if !self.queue_raw(row) {
+                    return Ok(true);
+                }
+            }
+            self.raw_error = error;
+            return Ok(true);
+        }
+        if let RowSource::Arrays(source, next_rows) = &mut self.rows {
+            let Some((rows, error)) = next_rows(source, &self.origin) else {
                 return Ok(false);
             };
             for row in rows {

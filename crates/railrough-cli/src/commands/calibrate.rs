@@ -6,15 +6,14 @@ use crate::commands::common_args::RecordingArgs;
 use crate::commands::model::load_model;
 use crate::commands::profile::{process_file, write_atomic};
 use crate::commands::{finite_f64, overlap_fraction, positive_f64, print_json, print_stdout};
-use crate::commands::{stream, Context};
+use crate::commands::{lib, Context};
 use anyhow::Context as _;
-use railrough_derive::{DeriveSettings, TrackSource};
+use railrough::{DeriveOptions, DeriveReport};
 use railrough_direct::{
     calibrate, Calibration, CalibrationParameter, CalibrationSettings, DirectSettings,
     SpectrumBand, SpectrumSection, SpikeSettings, CURVATURE_RADIUS_M,
 };
 use railrough_dynamics::Model;
-use railrough_io::ReadOptions;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -126,7 +125,7 @@ struct Report<'a> {
     calibration: &'a Calibration,
 }
 
-fn to_sections(d: &railrough_derive::Derivation) -> Vec<SpectrumSection> {
+fn to_sections(d: &DeriveReport) -> Vec<SpectrumSection> {
     d.sections
         .iter()
         .map(|s| SpectrumSection {
@@ -147,26 +146,16 @@ fn to_sections(d: &railrough_derive::Derivation) -> Vec<SpectrumSection> {
 /// Runs `railrough calibrate`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let model = load_model(&args.input.model)?;
-    let derive_settings = DeriveSettings {
-        segment_length_m: args.segment_length,
-        segments: args.segments as usize,
+    let options = DeriveOptions {
+        speed: args.input.speed,
+        start: args.input.start,
+        segment_length: args.segment_length,
+        segments: args.segments,
         overlap: args.overlap,
-        keep_narrowband: false,
-        ..DeriveSettings::default()
+        ..DeriveOptions::default()
     };
-    let opts = args
-        .input
-        .speed
-        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
     let derive = |m: &Model| -> anyhow::Result<Vec<SpectrumSection>> {
-        let (d, _, _) = stream::derive_streaming(
-            &args.input.recording,
-            &opts,
-            derive_settings,
-            TrackSource::Fixed(*m),
-            args.input.start,
-            &mut |_| {},
-        )?;
+        let d = railrough::derive_file(&args.input.recording, m, &options).map_err(lib)?;
         Ok(to_sections(&d))
     };
     let first = derive(&model)?;

@@ -4,23 +4,15 @@
 //! limit).
 
 use crate::commands::common_args::RecordingArgs;
-use crate::commands::recording::FaultReport;
-use crate::commands::report::{position_source, write_summary, RecordingJson};
-use crate::commands::stream;
+use crate::commands::report::{print_read_summary, write_summary};
 use crate::commands::{
-    model::load_model, overlap_fraction, positive_f64, print_json, print_stdout, Context,
+    events, lib, model::load_model, overlap_fraction, positive_f64, print_json, print_stdout,
+    Context,
 };
 use crate::plot::{self, HeatmapSpec, LineStyle, PlotSpec, Series};
-use anyhow::{bail, Context as _};
-use railrough_derive::{
-    subtract_wheel, BandLevel, Derivation, DeriveSettings, ExcludedSegment, Narrowband,
-    SectionResult, SkippedSection, SleeperPassing, TrackParams, TrackSource, WheelSpectrum,
-    WHEEL_SPECTRUM_KIND,
-};
-use railrough_dynamics::Model;
-use railrough_io::ReadOptions;
+use anyhow::Context as _;
+use railrough::{DeriveBand, DeriveOptions, DeriveReport, DeriveSection, FaultReport};
 use railrough_spectra::iso3095_2013_limit;
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -111,183 +103,6 @@ pub struct Args {
     pub point_h: bool,
 }
 
-/// The JSON document of `railrough derive --json`.
-#[derive(Debug, Serialize)]
-struct Report<'a> {
-    sections: Vec<SectionJson<'a>>,
-    /// Every stretch of the recording that is not in `sections`, with the reason (the
-    /// remainder at the end included).
-    skipped: &'a [SkippedSection],
-    /// Faults found in the recording (their segments are excluded).
-    faults: Vec<FaultReport>,
-    settings: SettingsJson,
-    recording: RecordingJson,
-    model: ModelJson,
-    /// The `--track` file and how many of its stretches were trustworthy.
-    track: Option<TrackFileJson>,
-    /// The `--wheel-spectrum` file.
-    wheel_spectrum: Option<WheelJson>,
-}
-
-#[derive(Debug, Serialize)]
-struct SectionJson<'a> {
-    index: usize,
-    /// Start and end position, m.
-    start_m: f64,
-    end_m: f64,
-    /// Mean speed over the used segments, m/s.
-    speed_mps: f64,
-    /// Lowest and highest segment-mean speed, m/s.
-    speed_min_mps: f64,
-    speed_max_mps: f64,
-    segments_used: usize,
-    /// Segments left out, each with its position and reason.
-    segments_excluded: &'a [ExcludedSegment],
-    /// Track left out, m (overlaps counted once).
-    excluded_length_m: f64,
-    /// Foundation used in the transfer function: k'_f N/m^2, c'_f N s/m^2.
-    foundation_stiffness: f64,
-    foundation_damping: f64,
-    /// Where the foundation came from: "model file" or "identified <start>-<end> m".
-    track_source: &'a str,
-    /// Whether a stored wheel spectrum was subtracted from `bands`.
-    wheel_subtracted: bool,
-    /// Number of bands above the ISO 3095:2013 limit.
-    bands_above_limit: usize,
-    /// Largest exceedance of the limit, dB (None: no band has a limit).
-    max_exceedance_db: Option<f64>,
-    bands: Vec<BandJson>,
-    /// Discrete-track models: the sleeper spacing, the lines at its harmonics found and
-    /// subtracted, and the per-band changes (absent for continuous models).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    sleeper_passing: Option<&'a SleeperPassing>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    narrowband: Option<&'a Narrowband>,
-}
-
-#[derive(Debug, Serialize)]
-struct BandJson {
-    /// Nominal centre wavelength, m.
-    wavelength_m: f64,
-    /// Rail roughness level, dB re 1 um (after wheel subtraction when one was asked for).
-    level_db: f64,
-    /// ISO 3095:2013 limit, dB re 1 um (null outside 0.4 m - 3.15 mm).
-    limit_db: Option<f64>,
-    /// level_db - limit_db, dB.
-    exceedance_db: Option<f64>,
-    /// With --wheel-spectrum: the level before subtraction (wheel + rail), dB re 1 um.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    combined_level_db: Option<f64>,
-    /// With --wheel-spectrum: the wheel level subtracted (null: the stored spectrum has no
-    /// such band), dB re 1 um.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    wheel_level_db: Option<Option<f64>>,
-    /// With --wheel-spectrum: the wheel dominated the band and level_db is a floor 40 dB
-    /// below the combined level.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    wheel_floored: Option<bool>,
-    /// The sleeper-passing lines affected this band: they were subtracted and the level
-    /// changed by `sleeper_passing_removed_db`.
-    sleeper_passing: bool,
-    /// Level with the lines minus level without them, dB (only where `sleeper_passing`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    sleeper_passing_removed_db: Option<f64>,
-}
-
-#[derive(Debug, Serialize)]
-struct SettingsJson {
-    /// m
-    segment_length_m: f64,
-    segments: usize,
-    /// Fraction of the segment length.
-    overlap: f64,
-    /// m
-    section_length_m: f64,
-    /// Start of the first section, m.
-    start_m: f64,
-    remove_mean: bool,
-    min_segment_fraction: f64,
-    samples_per_wavelength: f64,
-    /// Whether |H|^2 is averaged under the Hann window's kernel (false: the point value).
-    window_averaged_h: bool,
-}
-
-/// The model as the model file names its keys (SI units).
-#[derive(Debug, Serialize)]
-struct ModelJson {
-    path: String,
-    vehicle: VehicleJson,
-    track: TrackJson,
-}
-
-#[derive(Debug, Serialize)]
-struct VehicleJson {
-    wheel_mass: f64,
-    bogie_mass: f64,
-    suspension_stiffness: f64,
-    suspension_damping: f64,
-    wheel_diameter: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct TrackJson {
-    model: &'static str,
-    contact_stiffness: f64,
-    rail_mass: f64,
-    rail_bending_stiffness: f64,
-    /// The model file's values; each section says which it used.
-    foundation_stiffness: f64,
-    foundation_damping: f64,
-}
-
-impl ModelJson {
-    fn new(path: &Path, m: &Model) -> Self {
-        ModelJson {
-            path: path.display().to_string(),
-            vehicle: VehicleJson {
-                wheel_mass: m.vehicle.m_w,
-                bogie_mass: m.vehicle.m_b,
-                suspension_stiffness: m.vehicle.k1,
-                suspension_damping: m.vehicle.c1,
-                wheel_diameter: m.vehicle.wheel_diameter,
-            },
-            track: TrackJson {
-                model: m.track.model.name(),
-                contact_stiffness: m.track.k_h,
-                rail_mass: m.track.m_r,
-                rail_bending_stiffness: m.track.ei,
-                foundation_stiffness: m.track.k_f,
-                foundation_damping: m.track.c_f,
-            },
-        }
-    }
-}
-
-#[derive(Debug, Serialize)]
-struct TrackFileJson {
-    path: String,
-    stretches: usize,
-    trustworthy: usize,
-}
-
-#[derive(Debug, Serialize)]
-struct WheelJson {
-    path: String,
-    /// m
-    circumference_m: f64,
-    /// Where it was measured, m.
-    start_m: f64,
-    end_m: f64,
-    bands: usize,
-}
-
-/// Per-section result of the wheel subtraction, band by band (same order as the bands).
-struct WheelBands {
-    combined_db: Vec<f64>,
-    wheel_db: Vec<Option<f64>>,
-    floored: Vec<bool>,
-}
-
 /// Runs `railrough derive`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let mut inputs = vec![
@@ -313,332 +128,54 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         None => None,
     };
     let model = load_model(&args.input.model)?;
-    let (track, track_file) = match &args.track {
-        Some(p) => {
-            let stretches = read_track_file(p)?;
-            for (i, s) in stretches.iter().enumerate() {
-                // The model file's own ranges, shared with the simulator.
-                model
-                    .with_foundation(s.foundation_stiffness, s.foundation_damping)
-                    .validate()
-                    .with_context(|| format!("cannot use --track {}: section {i}", p.display()))?;
-            }
-            let trusted = stretches.iter().filter(|s| s.trustworthy).count();
-            if trusted == 0 {
-                ctx.progress(format_args!(
-                    "warning: none of the {} identified stretches in {} is trustworthy; the \
-                     model file's foundation is used everywhere",
-                    stretches.len(),
-                    p.display()
-                ));
-            }
-            let info = TrackFileJson {
-                path: p.display().to_string(),
-                stretches: stretches.len(),
-                trustworthy: trusted,
-            };
-            (
-                TrackSource::Identified {
-                    base: model,
-                    stretches,
-                },
-                Some(info),
-            )
-        }
-        None => (TrackSource::Fixed(model), None),
-    };
-    let wheel = match &args.wheel_spectrum {
-        Some(p) => Some(read_wheel_spectrum(p, &model, ctx)?),
-        None => None,
-    };
-
-    let settings = DeriveSettings {
-        segment_length_m: args.segment_length,
-        segments: args.segments as usize,
+    let options = DeriveOptions {
+        speed: args.input.speed,
+        start: args.input.start,
+        segment_length: args.segment_length,
+        segments: args.segments,
         overlap: args.overlap,
-        window_averaged_h: !args.point_h,
-        keep_narrowband: args.narrowband,
-        ..DeriveSettings::default()
+        track: args.track.clone(),
+        wheel_spectrum: args.wheel_spectrum.clone(),
+        narrowband: args.narrowband,
+        point_h: args.point_h,
     };
-    // Sections are derived while the recording is read (bounded memory, issue 9).
-    let opts = args
-        .input
-        .speed
-        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
-    let (mut d, faults, stats) = stream::derive_streaming(
+    let mut read = None;
+    let d = railrough::derive_file_with_progress(
         &args.input.recording,
-        &opts,
-        settings,
-        track,
-        args.input.start,
-        &mut stream::stderr_progress(ctx, std::time::Duration::from_secs(2)),
-    )?;
-    let (first_m, covered_end_m) = (stats.first_position_m, stats.covered_end_m);
-    let start_m = args.input.start.unwrap_or(first_m);
-    ctx.progress(format_args!(
-        "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s)",
-        args.input.recording.display(),
-        stats.rows,
-        stats.sample_rate_hz,
-        covered_end_m - first_m,
-        first_m,
-        faults.len()
-    ));
+        &model,
+        &options,
+        &mut events(ctx, &mut read),
+    )
+    .map_err(lib)?
+    .with_model_path(&args.input.model);
+    print_read_summary(ctx, &args.input.recording, read, "");
     ctx.progress(format_args!(
         "derived {} section(s), {} skipped",
         d.sections.len(),
         d.skipped.len()
     ));
 
-    let wheel_bands: Vec<Option<WheelBands>> = d
-        .sections
-        .iter_mut()
-        .map(|s| {
-            wheel.as_ref().map(|(w, _)| {
-                let combined_db = s.bands.iter().map(|b| b.level_db).collect();
-                let r = subtract_wheel(&mut s.bands, w);
-                WheelBands {
-                    combined_db,
-                    wheel_db: r.iter().map(|x| x.wheel_db).collect(),
-                    floored: r.iter().map(|x| x.floored).collect(),
-                }
-            })
-        })
-        .collect();
-    if let Some((w, _)) = &wheel {
-        let matched = wheel_bands
-            .iter()
-            .flatten()
-            .any(|b| b.wheel_db.iter().any(Option::is_some));
-        if !matched {
-            bail!(
-                "cannot use --wheel-spectrum: none of its {} band(s) matches a derived band \
-                 (nominal wavelengths differ), so nothing would be subtracted",
-                w.bands.len()
-            );
-        }
-    }
-
     if let (Some(path), Some(out)) = (&args.csv, csv_out) {
         write_map_csv(out, &d)?;
         ctx.progress(format_args!("wrote {}", path.display()));
     }
     if let Some(dir) = &args.plot {
-        let n = write_plots(dir, &d, &wheel_bands, wheel.as_ref().map(|w| &w.0))?;
+        let wheel = match &args.wheel_spectrum {
+            Some(p) => Some(railrough::read_wheel_spectrum(p, &model, &mut |_| {}).map_err(lib)?),
+            None => None,
+        };
+        let n = write_plots(dir, &d, wheel.as_ref())?;
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
-
-    let faults = stream::fault_reports(&faults);
     if args.json {
-        let report = Report {
-            sections: d
-                .sections
-                .iter()
-                .zip(&wheel_bands)
-                .map(|(s, w)| section_json(s, w.as_ref(), args.narrowband))
-                .collect(),
-            skipped: &d.skipped,
-            faults,
-            settings: SettingsJson {
-                segment_length_m: settings.segment_length_m,
-                segments: settings.segments,
-                overlap: settings.overlap,
-                section_length_m: settings.section_length_m(),
-                start_m,
-                remove_mean: settings.remove_mean,
-                min_segment_fraction: settings.min_segment_fraction,
-                samples_per_wavelength: settings.samples_per_wavelength,
-                window_averaged_h: settings.window_averaged_h,
-            },
-            recording: RecordingJson {
-                path: args.input.recording.display().to_string(),
-                samples: stats.rows,
-                sample_rate_hz: stats.sample_rate_hz,
-                duration_s: stats.duration_s,
-                position_source: position_source(stats.position_source),
-                first_position_m: first_m,
-                covered_end_m,
-            },
-            model: ModelJson::new(&args.input.model, &model),
-            track: track_file,
-            wheel_spectrum: wheel.map(|(w, path)| WheelJson {
-                path,
-                circumference_m: w.circumference_m,
-                start_m: w.start_m,
-                end_m: w.end_m,
-                bands: w.bands.len(),
-            }),
-        };
-        return print_json(&report);
+        return print_json(&d);
     }
-    let text = text_report(&args, &d, &wheel_bands, &faults, start_m)?;
+    let text = text_report(&args, &d)?;
     print_stdout(&text)
 }
 
-/// Reads the stretches of a `railrough identify --json` document (or a bare array of them).
-fn read_track_file(path: &Path) -> anyhow::Result<Vec<TrackParams>> {
-    let what = || format!("cannot use --track {}", path.display());
-    let text = std::fs::read_to_string(path).with_context(what)?;
-    let doc: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("invalid JSON: {e}"))
-        .with_context(what)?;
-    let list = match &doc {
-        serde_json::Value::Array(a) => a,
-        serde_json::Value::Object(o) => match o.get("sections") {
-            Some(serde_json::Value::Array(a)) => a,
-            _ => {
-                return Err(anyhow::anyhow!(
-                    "expected an object with a \"sections\" array, as `railrough identify --json` prints"
-                ))
-                .with_context(what)
-            }
-        },
-        _ => {
-            return Err(anyhow::anyhow!(
-                "expected an object with a \"sections\" array"
-            ))
-            .with_context(what)
-        }
-    };
-    let mut out = Vec::with_capacity(list.len());
-    for (i, v) in list.iter().enumerate() {
-        if v.get("bands").is_some() || v.get("track_source").is_some() {
-            return Err(anyhow::anyhow!(
-                "section {i} holds band levels: this is a `railrough derive --json` document, \
-                 not the identified track of `railrough identify --json`"
-            ))
-            .with_context(what);
-        }
-        let p: TrackParams = serde_json::from_value(v.clone())
-            .map_err(|e| {
-                anyhow::anyhow!(
-                    "section {i}: {e} (each needs start_m, end_m, foundation_stiffness, \
-                     foundation_damping; trustworthy is optional)"
-                )
-            })
-            .with_context(what)?;
-        let ok = p.start_m.is_finite()
-            && p.end_m > p.start_m
-            && p.end_m.is_finite()
-            && p.foundation_stiffness.is_finite()
-            && p.foundation_stiffness > 0.0
-            && p.foundation_damping.is_finite()
-            && p.foundation_damping >= 0.0;
-        if !ok {
-            return Err(anyhow::anyhow!(
-                "section {i}: start_m {} < end_m {} m, foundation_stiffness {} > 0 N/m^2 and \
-                 foundation_damping {} >= 0 N s/m^2 are required",
-                p.start_m,
-                p.end_m,
-                p.foundation_stiffness,
-                p.foundation_damping
-            ))
-            .with_context(what);
-        }
-        out.push(p);
-    }
-    if out.is_empty() {
-        return Err(anyhow::anyhow!("it holds no identified section")).with_context(what);
-    }
-    Ok(out)
-}
-
-/// Reads a stored wheel spectrum; warns when its circumference is not the model's wheel.
-fn read_wheel_spectrum(
-    path: &Path,
-    model: &Model,
-    ctx: &Context,
-) -> anyhow::Result<(WheelSpectrum, String)> {
-    let what = || format!("cannot use --wheel-spectrum {}", path.display());
-    let text = std::fs::read_to_string(path).with_context(what)?;
-    let w: WheelSpectrum = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("not a wheel spectrum as `railrough separate` writes it: {e}"))
-        .with_context(what)?;
-    if w.kind != WHEEL_SPECTRUM_KIND || w.version != 1 {
-        return Err(anyhow::anyhow!(
-            "kind \"{}\" version {}; expected kind \"{WHEEL_SPECTRUM_KIND}\" version 1",
-            w.kind,
-            w.version
-        ))
-        .with_context(what);
-    }
-    if w.bands
-        .iter()
-        .any(|b| !(b.wavelength_m > 0.0 && b.level_db.is_finite()))
-    {
-        bail!(
-            "{}: every band needs a positive wavelength_m (m) and a finite level_db (dB re 1 um)",
-            what()
-        );
-    }
-    let c = model.wheel_circumference();
-    if (w.circumference_m / c - 1.0).abs() > 0.01 {
-        ctx.progress(format_args!(
-            "warning: the wheel spectrum was averaged over a {:.4} m circumference, the model's \
-             wheel has {:.4} m; is it the same wheel?",
-            w.circumference_m, c
-        ));
-    }
-    Ok((w, path.display().to_string()))
-}
-
-fn section_json<'a>(
-    s: &'a SectionResult,
-    wheel: Option<&WheelBands>,
-    narrowband: bool,
-) -> SectionJson<'a> {
-    let bands = s
-        .bands
-        .iter()
-        .enumerate()
-        .map(|(i, b)| BandJson {
-            wavelength_m: b.wavelength_m,
-            level_db: b.level_db,
-            limit_db: b.limit_db,
-            exceedance_db: b.exceedance_db,
-            combined_level_db: wheel.map(|w| w.combined_db[i]),
-            wheel_level_db: wheel.map(|w| w.wheel_db[i]),
-            wheel_floored: wheel.map(|w| w.floored[i]),
-            sleeper_passing: sleeper_flag(s, i).is_some(),
-            sleeper_passing_removed_db: sleeper_flag(s, i),
-        })
-        .collect();
-    let (above, max_exc) = exceedances(&s.bands);
-    SectionJson {
-        index: s.index,
-        start_m: s.start_m,
-        end_m: s.end_m,
-        speed_mps: s.speed_mps,
-        speed_min_mps: s.speed_min_mps,
-        speed_max_mps: s.speed_max_mps,
-        segments_used: s.segments_used,
-        segments_excluded: &s.segments_excluded,
-        excluded_length_m: s.excluded_length_m,
-        foundation_stiffness: s.foundation_stiffness,
-        foundation_damping: s.foundation_damping,
-        track_source: &s.track_source,
-        // True only when at least one band had a wheel level to subtract.
-        wheel_subtracted: wheel.is_some_and(|w| w.wheel_db.iter().any(Option::is_some)),
-        bands_above_limit: above,
-        max_exceedance_db: max_exc.map(|m| m.1),
-        bands,
-        sleeper_passing: s.sleeper_passing.as_ref(),
-        narrowband: narrowband.then_some(&s.narrowband),
-    }
-}
-
-/// The level change of band `i` when the sleeper-passing lines affected it, dB.
-fn sleeper_flag(s: &SectionResult, i: usize) -> Option<f64> {
-    let sp = s.sleeper_passing.as_ref()?;
-    sp.band_flagged
-        .get(i)
-        .copied()
-        .unwrap_or(false)
-        .then(|| sp.band_removed_db[i])
-}
-
 /// Number of bands above the limit, and the largest exceedance with its wavelength.
-fn exceedances(bands: &[BandLevel]) -> (usize, Option<(f64, f64)>) {
+fn exceedances(bands: &[DeriveBand]) -> (usize, Option<(f64, f64)>) {
     let above = bands
         .iter()
         .filter(|b| b.exceedance_db.is_some_and(|e| e > 0.0))
@@ -651,7 +188,7 @@ fn exceedances(bands: &[BandLevel]) -> (usize, Option<(f64, f64)>) {
 }
 
 /// Bands present in any section, long to short wavelength.
-fn band_union(sections: &[SectionResult]) -> Vec<f64> {
+fn band_union(sections: &[DeriveSection]) -> Vec<f64> {
     let mut all: Vec<f64> = Vec::new();
     for b in sections.iter().flat_map(|s| &s.bands) {
         if !all.iter().any(|w| same_band(*w, b.wavelength_m)) {
@@ -667,7 +204,7 @@ fn same_band(a: f64, b: f64) -> bool {
     (a / b - 1.0).abs() < 1e-6
 }
 
-fn level_of(s: &SectionResult, w: f64) -> Option<f64> {
+fn level_of(s: &DeriveSection, w: f64) -> Option<f64> {
     s.bands
         .iter()
         .find(|b| same_band(b.wavelength_m, w))
@@ -675,7 +212,7 @@ fn level_of(s: &SectionResult, w: f64) -> Option<f64> {
 }
 
 /// The roughness map: one row per derived section, one column per band (dB re 1 um).
-fn write_map_csv(mut out: crate::output::OutputFile, d: &Derivation) -> anyhow::Result<()> {
+fn write_map_csv(mut out: crate::output::OutputFile, d: &DeriveReport) -> anyhow::Result<()> {
     let bands = band_union(&d.sections);
     let mut s = String::from("start_m,end_m,speed_mps");
     for w in &bands {
@@ -706,9 +243,8 @@ fn write_map_csv(mut out: crate::output::OutputFile, d: &Derivation) -> anyhow::
 /// returns the number of files written.
 fn write_plots(
     dir: &Path,
-    d: &Derivation,
-    wheel_bands: &[Option<WheelBands>],
-    wheel: Option<&WheelSpectrum>,
+    d: &DeriveReport,
+    wheel: Option<&railrough::WheelSpectrum>,
 ) -> anyhow::Result<usize> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create the --plot directory {}", dir.display()))?;
@@ -717,7 +253,8 @@ fn write_plots(
         .map(|(b, l)| (b.nominal_wavelength_m(), l))
         .collect();
     let mut written = 0;
-    for (sec, wb) in d.sections.iter().zip(wheel_bands) {
+    for sec in &d.sections {
+        let subtracted = sec.bands.iter().any(|b| b.combined_level_db.is_some());
         let level: Vec<(f64, f64)> = sec
             .bands
             .iter()
@@ -730,14 +267,13 @@ fn write_plots(
             style: LineStyle::Dashed,
             colour: 6,
         }];
-        if let (Some(w), Some(spec)) = (wb, wheel) {
+        if let (true, Some(spec)) = (subtracted, wheel) {
             series.push(Series {
                 name: "combined (before subtraction)".into(),
                 points: sec
                     .bands
                     .iter()
-                    .zip(&w.combined_db)
-                    .map(|(b, l)| (b.wavelength_m, *l))
+                    .filter_map(|b| b.combined_level_db.map(|l| (b.wavelength_m, l)))
                     .collect(),
                 style: LineStyle::Dashed,
                 colour: 1,
@@ -754,7 +290,7 @@ fn write_plots(
             });
         }
         series.push(Series {
-            name: if wb.is_some() {
+            name: if subtracted {
                 "rail roughness (wheel subtracted)".into()
             } else {
                 "derived rail roughness".into()
@@ -816,8 +352,13 @@ fn write_plots(
 
 /// Columns along the track (derived sections; skipped stretches and gaps as missing cells),
 /// rows of bands with the shortest wavelength at the bottom.
-fn heatmap_spec(d: &Derivation, value_label: &str, title: &str, exceedance: bool) -> HeatmapSpec {
-    let mut cols: Vec<(f64, f64, Option<&SectionResult>)> = d
+fn heatmap_spec(
+    d: &DeriveReport,
+    value_label: &str,
+    title: &str,
+    exceedance: bool,
+) -> HeatmapSpec {
+    let mut cols: Vec<(f64, f64, Option<&DeriveSection>)> = d
         .sections
         .iter()
         .map(|s| (s.start_m, s.end_m, Some(s)))
@@ -826,7 +367,7 @@ fn heatmap_spec(d: &Derivation, value_label: &str, title: &str, exceedance: bool
         .collect();
     cols.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut edges = vec![cols[0].0];
-    let mut cells: Vec<Option<&SectionResult>> = Vec::new();
+    let mut cells: Vec<Option<&DeriveSection>> = Vec::new();
     for (a, b, s) in cols {
         let last = *edges.last().unwrap_or(&a);
         // Sections tile the track; a start beyond the last end (1 mm slack for rounding) is
@@ -885,15 +426,10 @@ fn fmt_opt(v: Option<f64>, width: usize, signed: bool) -> String {
     }
 }
 
-fn text_report(
-    args: &Args,
-    d: &Derivation,
-    wheel_bands: &[Option<WheelBands>],
-    faults: &[FaultReport],
-    start_m: f64,
-) -> anyhow::Result<String> {
+fn text_report(args: &Args, d: &DeriveReport) -> anyhow::Result<String> {
     let mut s = String::new();
     let st = &d.settings;
+    let faults: &[FaultReport] = &d.faults;
     writeln!(
         s,
         "recording: {}   model: {}",
@@ -907,11 +443,12 @@ fn text_report(
         st.segments,
         st.segment_length_m,
         st.overlap * 100.0,
-        st.section_length_m(),
-        start_m
+        st.section_length_m,
+        st.start_m
     )?;
     let mut summary = Vec::new();
-    for (sec, wb) in d.sections.iter().zip(wheel_bands) {
+    for sec in &d.sections {
+        let wheel = sec.bands.iter().any(|b| b.combined_level_db.is_some());
         writeln!(s)?;
         writeln!(
             s,
@@ -929,7 +466,7 @@ fn text_report(
             sec.foundation_stiffness,
             sec.foundation_damping
         )?;
-        if wb.is_some() {
+        if wheel {
             writeln!(
                 s,
                 "  {:>14}  {:>10}  {:>10}  {:>15}  {:>13}  {:>10}",
@@ -947,7 +484,7 @@ fn text_report(
                 "wavelength (m)", "level (dB)", "limit (dB)", "exceedance (dB)"
             )?;
         }
-        for (i, b) in sec.bands.iter().enumerate() {
+        for b in &sec.bands {
             let mark = if b.exceedance_db.is_some_and(|e| e > 0.0) {
                 " *"
             } else {
@@ -961,20 +498,20 @@ fn text_report(
                 fmt_opt(b.limit_db, 10, false),
                 fmt_opt(b.exceedance_db, 15, true)
             )?;
-            if let Some(w) = wb {
+            if let Some(combined) = b.combined_level_db {
                 write!(
                     s,
                     "  {:>13.2}  {}{}",
-                    w.combined_db[i],
-                    fmt_opt(w.wheel_db[i], 10, false),
-                    if w.floored[i] {
+                    combined,
+                    fmt_opt(b.wheel_level_db.flatten(), 10, false),
+                    if b.wheel_floored == Some(true) {
                         " (wheel dominates: floor)"
                     } else {
                         ""
                     }
                 )?;
             }
-            if let Some(r) = sleeper_flag(sec, i) {
+            if let Some(r) = b.sleeper_passing_removed_db {
                 write!(s, "  sleeper passing: {r:+.2} dB removed")?;
             }
             writeln!(s)?;
@@ -1003,22 +540,22 @@ fn text_report(
                 e.index, e.start_m, e.end_m, e.reason
             )?;
         }
-        if args.narrowband {
+        if let Some(nb) = &sec.narrowband {
             writeln!(
                 s,
                 "  narrowband roughness PSD (before any wheel subtraction), line spacing {} cycles/m:",
-                sec.narrowband.dk_cpm
+                nb.dk_cpm
             )?;
             writeln!(
                 s,
                 "  {:>14}  {:>22}",
                 "wavelength (m)", "PSD (m^2/(cycle/m))"
             )?;
-            for (w, p) in sec.narrowband.wavelength_m.iter().zip(&sec.narrowband.psd) {
+            for (w, p) in nb.wavelength_m.iter().zip(&nb.psd) {
                 writeln!(s, "  {w:>14.6}  {p:>22.6e}")?;
             }
         }
-        let line = section_summary(sec, wb.is_some());
+        let line = section_summary(sec, wheel);
         writeln!(s, "  {line}")?;
         summary.push(line);
     }
@@ -1032,7 +569,7 @@ fn text_report(
     Ok(s)
 }
 
-fn section_summary(sec: &SectionResult, wheel: bool) -> String {
+fn section_summary(sec: &DeriveSection, wheel: bool) -> String {
     let (above, max) = exceedances(&sec.bands);
     let range = match (sec.bands.first(), sec.bands.last()) {
         (Some(a), Some(b)) => format!("{} m to {} m", a.wavelength_m, b.wavelength_m),

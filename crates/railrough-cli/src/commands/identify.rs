@@ -2,24 +2,15 @@
 //! the P2 resonance in the axle-box acceleration spectrum (paper Section 4).
 
 use crate::commands::common_args::RecordingArgs;
-use crate::commands::recording::FaultReport;
-use crate::commands::report::{position_source, RecordingJson};
-use crate::commands::stream;
+use crate::commands::report::print_read_summary;
 use crate::commands::{
-    model::load_model, overlap_fraction, positive_f64, print_json, print_stdout, Context,
+    events, lib, model::load_model, overlap_fraction, positive_f64, print_json, print_stdout,
+    Context,
 };
 use crate::plot::{self, LineStyle, Marker, PlotSpec, Series};
-use anyhow::{bail, Context as _};
-use railrough_derive::identify::identify_stream;
-use railrough_derive::{
-    DeriveSettings, ExcludedSegment, Identified, IdentifiedSection, SkippedSection,
-};
-use railrough_dynamics::Model;
-use railrough_fit::{
-    BandTerm, CanoEstimate, FitFlags, FitWindow, IdentifySettings, MAX_ROUGHNESS_ORDER,
-};
-use railrough_io::ReadOptions;
-use serde::Serialize;
+use anyhow::Context as _;
+use railrough::{BandTerm, IdentifiedSection, IdentifyOptions, IdentifyReport, Model};
+use railrough_fit::MAX_ROUGHNESS_ORDER;
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -126,393 +117,55 @@ fn band_term(s: &str) -> Result<BandTerm, String> {
     }
 }
 
-fn band_term_name(t: BandTerm) -> &'static str {
-    match t {
-        BandTerm::None => "none",
-        BandTerm::Offsets => "offsets",
-        _ => "steps",
-    }
-}
-
-/// The JSON document of `railrough identify --json`.
-#[derive(Debug, Serialize)]
-struct Report<'a> {
-    sections: Vec<SectionJson<'a>>,
-    /// Every stretch of the recording that is not in `sections`, with the reason (the
-    /// remainder at the end included).
-    skipped: &'a [SkippedSection],
-    /// Faults found in the recording (their segments are excluded).
-    faults: Vec<FaultReport>,
-    settings: SettingsJson,
-    recording: RecordingJson,
-    model: ModelJson,
-}
-
-#[derive(Debug, Serialize)]
-struct SectionJson<'a> {
-    index: usize,
-    /// Start and end position, m.
-    start_m: f64,
-    end_m: f64,
-    /// Mean speed over the used segments, m/s.
-    speed_mps: f64,
-    segments_used: usize,
-    /// Segments left out, each with its position and reason.
-    segments_excluded: &'a [ExcludedSegment],
-    /// The identified pair with their standard errors, under the model's keys:
-    /// `foundation_stiffness` (k'_f, N/m^2) and `foundation_damping` (c'_f, N s/m^2) for
-    /// Euler-Winkler; `ballast_stiffness` (N/m) and `ballast_damping` (N s/m) per rail seat,
-    /// with `ballast_stiffness_std_error` and `ballast_damping_std_error`, for the layered
-    /// tracks.
-    #[serde(flatten)]
-    values: serde_json::Map<String, serde_json::Value>,
-    /// Total standard errors (statistical and model parts), units of the values.
-    stiffness_std_error: f64,
-    damping_std_error: f64,
-    /// 95 % intervals [low, high], units of the values.
-    stiffness_interval_95: [f64; 2],
-    damping_interval_95: [f64; 2],
-    /// The statistical (Jacobian) part and the model part (spread over roughness models and
-    /// windows) of the standard errors.
-    stiffness_statistical_std_error: f64,
-    stiffness_model_std_error: f64,
-    damping_statistical_std_error: f64,
-    damping_model_std_error: f64,
-    /// Correlation of the two estimates (in log parameters, statistical part).
-    stiffness_damping_correlation: f64,
-    /// Number of fits (roughness models x windows) averaged.
-    candidate_fits: usize,
-    /// Narrow lines (corrugation) left out of the fits, Hz.
-    narrow_lines_hz: &'a [f64],
-    /// False when any flag is raised; `railrough derive --track` uses trustworthy sections
-    /// only.
-    trustworthy: bool,
-    flags: &'a FitFlags,
-    /// Explanations of the raised flags.
-    warnings: &'a [String],
-    /// Root-mean-square residual of the log spectrum over the window, dB, and the scatter
-    /// expected from the number of averages, dB.
-    residual_rms_db: f64,
-    expected_residual_rms_db: f64,
-    /// Levenberg-Marquardt iterations (Jacobian evaluations) and residual evaluations.
-    iterations: usize,
-    evaluations: usize,
-    /// Termination reason of Levenberg-Marquardt, and whether it counts as success.
-    termination: &'a str,
-    converged: bool,
-    window: WindowJson,
-    /// P2 peak found in the smoothed spectrum, Hz (null: no local maximum).
-    detected_peak_hz: Option<f64>,
-    /// Its prominence, and the prominence needed for a clear peak, dB.
-    peak_prominence_db: f64,
-    peak_threshold_db: f64,
-    /// Range searched for the peak, Hz.
-    peak_search_hz: [f64; 2],
-    /// P2 (displacement-transfer peak) of the fitted model and of the starting model, Hz.
-    fitted_p2_hz: Option<f64>,
-    start_p2_hz: f64,
-    /// The model file's foundation: k'_f N/m^2, c'_f N s/m^2.
-    start_foundation_stiffness: f64,
-    start_foundation_damping: f64,
-    /// Single-mass damping ratio of the fitted P2.
-    p2_damping_ratio: f64,
-    /// The Cano et al. single-mass baseline at the detected peak (null without a peak).
-    cano: Option<&'a CanoEstimate>,
-    roughness: RoughnessJson<'a>,
-}
-
-#[derive(Debug, Serialize)]
-struct WindowJson {
-    /// Lowest and highest spectral line fitted, Hz.
-    low_hz: f64,
-    high_hz: f64,
-    /// Number of lines fitted.
-    lines: usize,
-    /// "around-peak" (lower..upper times the detected peak) or "fixed" (--fmin/--fmax).
-    rule: &'static str,
-    /// The multiples of the peak, for "around-peak".
-    #[serde(skip_serializing_if = "Option::is_none")]
-    lower: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    upper: Option<f64>,
-}
-
-/// The fitted roughness: ln S(f) = sum_j p_j ln(f/f_ref)^j (+ band term), S the roughness
-/// PSD per Hz (m^2/Hz) as the vehicle sees it at `speed_mps`.
-#[derive(Debug, Serialize)]
-struct RoughnessJson<'a> {
-    order: usize,
-    band_term: &'static str,
-    /// f_ref, Hz.
-    reference_hz: f64,
-    /// p_0..p_n (nepers), then the band-term coefficients.
-    coefficients: &'a [f64],
-    /// Nominal centre wavelengths of the bands of the band term, m.
-    band_wavelengths_m: &'a [f64],
-}
-
-#[derive(Debug, Serialize)]
-struct SettingsJson {
-    /// m
-    segment_length_m: f64,
-    segments: usize,
-    /// Fraction of the segment length.
-    overlap: f64,
-    /// m
-    section_length_m: f64,
-    /// Start of the first section, m.
-    start_m: f64,
-    /// The candidate orders of the roughness polynomial.
-    roughness_orders: Vec<usize>,
-    roughness_bands: &'static str,
-    /// The full fit settings (window rule, search range, bounds as multiples of the model
-    /// file's values, thresholds).
-    fit: IdentifySettings,
-}
-
-/// The model file (SI units, as it names its keys).
-#[derive(Debug, Serialize)]
-struct ModelJson {
-    path: String,
-    wheel_mass: f64,
-    bogie_mass: f64,
-    suspension_stiffness: f64,
-    suspension_damping: f64,
-    contact_stiffness: f64,
-    rail_mass: f64,
-    rail_bending_stiffness: f64,
-    foundation_stiffness: f64,
-    foundation_damping: f64,
-}
-
 /// Runs `railrough identify`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let model = load_model(&args.input.model)?;
-    let window = match (args.fmin, args.fmax) {
-        (Some(low_hz), Some(high_hz)) => {
-            if low_hz >= high_hz {
-                bail!("--fmin {low_hz} Hz must be below --fmax {high_hz} Hz");
-            }
-            FitWindow::Fixed { low_hz, high_hz }
-        }
-        _ => FitWindow::default(),
-    };
-    let base = match args.roughness_order {
-        Some(order) => IdentifySettings::single_model(usize::from(order)),
-        None => IdentifySettings::default(),
-    };
-    let fit_settings = IdentifySettings {
-        window,
-        roughness_bands: args.roughness_bands,
-        ..base
-    };
-    let settings = DeriveSettings {
-        segment_length_m: args.segment_length,
-        segments: args.segments as usize,
+    let options = IdentifyOptions {
+        speed: args.input.speed,
+        start: args.input.start,
+        segment_length: args.segment_length,
+        segments: args.segments,
         overlap: args.overlap,
-        ..DeriveSettings::identification()
+        roughness_order: args.roughness_order,
+        roughness_bands: args.roughness_bands,
+        fmin: args.fmin,
+        fmax: args.fmax,
     };
-    let what = || {
-        format!(
-            "cannot identify the track in {}",
-            args.input.recording.display()
-        )
-    };
-    // Sections are identified while the recording is read (bounded memory, issue 9).
-    let opts = args
-        .input
-        .speed
-        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
-    let fs = stream::sample_rate_hz(&args.input.recording, &opts)?;
-    let mut st = identify_stream(model, settings, fit_settings.clone(), args.input.start, fs)
-        .with_context(what)?;
-    let (fault_list, stats) = stream::read_chunked(
+    let mut read = None;
+    let (report, sections) = railrough::identify_file_with_progress(
         &args.input.recording,
-        &opts,
-        args.input.start,
-        &mut stream::stderr_progress(ctx, std::time::Duration::from_secs(2)),
-        stream::CHUNK_ROWS,
-        &mut |t, a, x, bad, settled| st.push(t, a, x, bad, settled).with_context(what),
-    )?;
-    let (sections, skipped) = st.finish().with_context(what)?;
-    let id = Identified {
-        settings,
-        sections,
-        skipped,
-    };
-    let (first_m, covered_end_m) = (stats.first_position_m, stats.covered_end_m);
-    let start_m = args.input.start.unwrap_or(first_m);
-    ctx.progress(format_args!(
-        "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s)",
-        args.input.recording.display(),
-        stats.rows,
-        stats.sample_rate_hz,
-        covered_end_m - first_m,
-        first_m,
-        fault_list.len()
-    ));
-    let untrusted = id.sections.iter().filter(|s| !s.fit.trustworthy).count();
+        &model,
+        &options,
+        &mut events(ctx, &mut read),
+    )
+    .map_err(lib)?;
+    let report = report.with_model_path(&args.input.model);
+    print_read_summary(ctx, &args.input.recording, read, "");
+    let untrusted = report.sections.iter().filter(|s| !s.trustworthy).count();
     ctx.progress(format_args!(
         "identified {} section(s) ({untrusted} not trustworthy), {} skipped",
-        id.sections.len(),
-        id.skipped.len()
+        report.sections.len(),
+        report.skipped.len()
     ));
 
     if let Some(dir) = &args.plot {
-        let n = write_plots(dir, &id.sections, &model)?;
+        let n = write_plots(dir, &sections, &model)?;
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
-
-    let faults = stream::fault_reports(&fault_list);
     if args.json {
-        let report = Report {
-            sections: id
-                .sections
-                .iter()
-                .map(|s| section_json(s, &fit_settings.window, &model))
-                .collect(),
-            skipped: &id.skipped,
-            faults,
-            settings: SettingsJson {
-                segment_length_m: settings.segment_length_m,
-                segments: settings.segments,
-                overlap: settings.overlap,
-                section_length_m: settings.section_length_m(),
-                start_m,
-                roughness_orders: fit_settings.roughness_orders.clone(),
-                roughness_bands: band_term_name(fit_settings.roughness_bands),
-                fit: fit_settings,
-            },
-            recording: RecordingJson {
-                path: args.input.recording.display().to_string(),
-                samples: stats.rows,
-                sample_rate_hz: stats.sample_rate_hz,
-                duration_s: stats.duration_s,
-                position_source: position_source(stats.position_source),
-                first_position_m: first_m,
-                covered_end_m,
-            },
-            model: ModelJson {
-                path: args.input.model.display().to_string(),
-                wheel_mass: model.vehicle.m_w,
-                bogie_mass: model.vehicle.m_b,
-                suspension_stiffness: model.vehicle.k1,
-                suspension_damping: model.vehicle.c1,
-                contact_stiffness: model.track.k_h,
-                rail_mass: model.track.m_r,
-                rail_bending_stiffness: model.track.ei,
-                foundation_stiffness: model.track.k_f,
-                foundation_damping: model.track.c_f,
-            },
-        };
         return print_json(&report);
     }
-    let text = text_report(
-        &args,
-        &id.sections,
-        &id.skipped,
-        &faults,
-        &settings,
-        start_m,
-    )?;
+    let text = text_report(&args, &sections, &report)?;
     print_stdout(&text)
-}
-
-/// The identified pair and its standard errors under the model's JSON keys
-/// ([`railrough_dynamics::Track::foundation_keys`]).
-fn identified_values(
-    f: &railrough_fit::Identification,
-    model: &Model,
-) -> serde_json::Map<String, serde_json::Value> {
-    let (k_key, c_key) = model.track.foundation_keys();
-    let mut m = serde_json::Map::new();
-    let mut put = |key: String, v: f64| {
-        m.insert(key, serde_json::json!(v));
-    };
-    put(k_key.to_string(), f.foundation_stiffness);
-    put(c_key.to_string(), f.foundation_damping);
-    if model.track.model.is_layered() {
-        put(format!("{k_key}_std_error"), f.stiffness_std_error);
-        put(format!("{c_key}_std_error"), f.damping_std_error);
-    }
-    m
-}
-
-fn section_json<'a>(
-    s: &'a IdentifiedSection,
-    window: &FitWindow,
-    model: &Model,
-) -> SectionJson<'a> {
-    let f = &s.fit;
-    let (rule, lower, upper) = match *window {
-        FitWindow::AroundPeak { lower, upper } => ("around-peak", Some(lower), Some(upper)),
-        _ => ("fixed", None, None),
-    };
-    SectionJson {
-        index: s.index,
-        start_m: s.start_m,
-        end_m: s.end_m,
-        speed_mps: s.speed_mps,
-        segments_used: s.segments_used,
-        segments_excluded: &s.segments_excluded,
-        values: identified_values(f, model),
-        stiffness_std_error: f.stiffness_std_error,
-        damping_std_error: f.damping_std_error,
-        stiffness_interval_95: [f.stiffness_interval_95.0, f.stiffness_interval_95.1],
-        damping_interval_95: [f.damping_interval_95.0, f.damping_interval_95.1],
-        stiffness_statistical_std_error: f.stiffness_statistical_std_error,
-        stiffness_model_std_error: f.stiffness_model_std_error,
-        damping_statistical_std_error: f.damping_statistical_std_error,
-        damping_model_std_error: f.damping_model_std_error,
-        stiffness_damping_correlation: f.stiffness_damping_correlation,
-        candidate_fits: f.candidates.len(),
-        narrow_lines_hz: &f.narrow_lines_hz,
-        trustworthy: f.trustworthy,
-        flags: &f.flags,
-        warnings: &f.warnings,
-        residual_rms_db: f.residual_rms_db,
-        expected_residual_rms_db: f.expected_residual_rms_db,
-        iterations: f.iterations,
-        evaluations: f.evaluations,
-        termination: &f.termination,
-        converged: f.converged,
-        window: WindowJson {
-            low_hz: f.fit_window_hz.0,
-            high_hz: f.fit_window_hz.1,
-            lines: f.lines_used,
-            rule,
-            lower,
-            upper,
-        },
-        detected_peak_hz: f.detected_peak_hz,
-        peak_prominence_db: f.peak_prominence_db,
-        peak_threshold_db: f.peak_threshold_db,
-        peak_search_hz: [f.peak_search_hz.0, f.peak_search_hz.1],
-        fitted_p2_hz: f.model_p2_hz,
-        start_p2_hz: f.start_p2_hz,
-        start_foundation_stiffness: f.start_foundation_stiffness,
-        start_foundation_damping: f.start_foundation_damping,
-        p2_damping_ratio: f.p2_damping_ratio,
-        cano: f.cano.as_ref(),
-        roughness: RoughnessJson {
-            order: f.roughness.order,
-            band_term: band_term_name(f.roughness.band_term),
-            reference_hz: f.roughness.reference_hz,
-            coefficients: &f.roughness_coefficients,
-            band_wavelengths_m: &f.roughness.band_wavelengths_m,
-        },
-    }
 }
 
 fn text_report(
     args: &Args,
     sections: &[IdentifiedSection],
-    skipped: &[SkippedSection],
-    faults: &[FaultReport],
-    settings: &DeriveSettings,
-    start_m: f64,
+    report: &IdentifyReport,
 ) -> anyhow::Result<String> {
     let mut s = String::new();
+    let (skipped, faults, settings) = (&report.skipped, &report.faults, &report.settings);
     writeln!(
         s,
         "recording {}, model {}: {} x {} m segments at {:.0} % overlap ({:.1} m sections) from {:.2} m",
@@ -521,8 +174,8 @@ fn text_report(
         settings.segments,
         settings.segment_length_m,
         100.0 * settings.overlap,
-        settings.section_length_m(),
-        start_m
+        settings.section_length_m,
+        settings.start_m
     )?;
     writeln!(s)?;
     writeln!(

@@ -12,15 +12,15 @@ pub mod identify;
 pub mod model;
 pub mod network;
 pub mod profile;
-pub mod recording;
 pub mod report;
 pub mod reproduce;
 pub mod separate;
 pub mod simulate;
-pub mod stream;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use railrough::{Event, Progress, StreamStats};
 use std::io::IsTerminal;
+use std::time::{Duration, Instant};
 
 /// Settings shared by all commands (from the global flags).
 #[derive(Debug, Clone, Copy)]
@@ -51,6 +51,45 @@ impl Context {
         }
         bar.set_message(what.to_string());
         bar
+    }
+}
+
+/// A library error as the command line prints it: options spelled as flags.
+pub fn lib(e: railrough::Error) -> anyhow::Error {
+    anyhow::anyhow!(e.cli_message())
+}
+
+/// A progress callback that prints a line on standard error at most every `every`
+/// (nothing when quiet): rows, recording time and track read, sections done.
+pub fn stderr_progress(ctx: &Context, every: Duration) -> impl FnMut(&Progress) + '_ {
+    let mut last = Instant::now();
+    move |p: &Progress| {
+        if last.elapsed() >= every {
+            last = Instant::now();
+            ctx.progress(format_args!(
+                "  read {:.1} M rows ({:.0} s of recording, {:.0} m of track), {} section(s) done",
+                p.rows as f64 / 1e6,
+                p.elapsed_recording_s,
+                p.position_m,
+                p.sections
+            ));
+        }
+    }
+}
+
+/// The events of a library job as the analysis commands show them: progress every 2 s and
+/// warnings on standard error; what was read (and the fault count) into `read`, printed
+/// once the job has succeeded.
+pub fn events<'a>(
+    ctx: &'a Context,
+    read: &'a mut Option<(StreamStats, usize)>,
+) -> impl FnMut(Event<'_>) + 'a {
+    let mut progress = stderr_progress(ctx, Duration::from_secs(2));
+    move |e: Event<'_>| match e {
+        Event::Progress(p) => progress(p),
+        Event::Warning(w) => ctx.progress(format_args!("warning: {w}")),
+        Event::Read { stats, faults } => *read = Some((stats.clone(), faults)),
+        _ => {}
     }
 }
 

@@ -428,5 +428,5 @@ fn write_plot(
 /// Reads and validates a model file (INTERFACE.md "Model file"); the message names the
 /// file, the table and the key at fault.
 pub fn load_model(path: &Path) -> anyhow::Result<Model> {
-    Ok(railrough_io::read_model(path)?)
+    railrough::load_model(path).map_err(super::lib)
 }

@@ -1,35 +1,28 @@
-//! Report pieces the analysis commands (derive, identify, separate) share: the recording
-//! summary of their JSON documents and the text lines for skipped stretches and faults.
+//! Report pieces the analysis commands (derive, identify, separate) share: the line on what
+//! was read, and the text lines for skipped stretches and faults.
 
-use crate::commands::recording::FaultReport;
-use railrough_derive::SkippedSection;
-use railrough_io::PositionSource;
-use serde::Serialize;
+use crate::commands::Context;
+use railrough::{FaultReport, SkippedSection, StreamStats};
 use std::fmt::Write as _;
 
-/// The recording as summarised in the JSON documents.
-#[derive(Debug, Serialize)]
-pub struct RecordingJson {
-    pub path: String,
-    pub samples: usize,
-    /// Hz
-    pub sample_rate_hz: f64,
-    /// s
-    pub duration_s: f64,
-    /// "position_m column", "integrated speed_mps", or "constant --speed".
-    pub position_source: String,
-    /// m
-    pub first_position_m: f64,
-    /// End of the covered track (last position plus one sample interval), m.
-    pub covered_end_m: f64,
-}
-
-/// Where the positions came from, as the reports name it (speed in m/s).
-pub fn position_source(p: PositionSource) -> String {
-    match p {
-        PositionSource::Column => "position_m column".into(),
-        PositionSource::IntegratedSpeed => "integrated speed_mps".into(),
-        PositionSource::ConstantSpeed(v) => format!("constant --speed {v} m/s"),
+/// Prints what was read (the recording's samples, rate, track and faults) on standard
+/// error, with `more` after it.
+pub fn print_read_summary(
+    ctx: &Context,
+    path: &std::path::Path,
+    read: Option<(StreamStats, usize)>,
+    more: &str,
+) {
+    if let Some((stats, faults)) = read {
+        ctx.progress(format_args!(
+            "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s){more}",
+            path.display(),
+            stats.rows,
+            stats.sample_rate_hz,
+            stats.covered_end_m - stats.first_position_m,
+            stats.first_position_m,
+            faults
+        ));
     }
 }
 

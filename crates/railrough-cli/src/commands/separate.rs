@@ -2,20 +2,17 @@
 //! whole wheel revolutions (paper Section 5), for consecutive sections of track.
 
 use crate::commands::common_args::RecordingArgs;
-use crate::commands::recording::FaultReport;
-use crate::commands::report::{position_source, write_summary, RecordingJson};
-use crate::commands::stream;
-use crate::commands::{model::load_model, positive_f64, print_json, print_stdout, Context};
+use crate::commands::report::{print_read_summary, write_summary};
+use crate::commands::{
+    events, lib, model::load_model, positive_f64, print_json, print_stdout, Context,
+};
 use crate::plot::{self, LineStyle, PlotSpec, Series};
 use anyhow::Context as _;
-use railrough_derive::separate::{
-    separate_stream, separation_length_m, wheel_spectrum, CombRejection, ComponentBands,
-    SeparatedNarrowband, SeparatedSection, Separation, LEAK_WARNING_DB,
+use railrough::{
+    ComponentBands, SeparateOptions, SeparateReport, SeparatedNarrowband,
+    WheelOutReport,
 };
-use railrough_derive::{DeriveSettings, SeparateSettings, SkippedSection};
-use railrough_io::ReadOptions;
 use railrough_spectra::{iso3095_2013_limit, Band};
-use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -130,90 +127,6 @@ fn search_percent(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The JSON document of `railrough separate --json`.
-#[derive(Debug, Serialize)]
-struct Report<'a> {
-    sections: Vec<SectionJson<'a>>,
-    /// Every stretch of the recording that is not in `sections`, with the reason (the
-    /// remainder at the end included).
-    skipped: &'a [SkippedSection],
-    /// Faults found in the recording (a section holding one is skipped).
-    faults: Vec<FaultReport>,
-    settings: SettingsJson,
-    recording: RecordingJson,
-    /// The `--wheel-out` file, if written.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    wheel_out: Option<WheelOutJson>,
-}
-
-#[derive(Debug, Serialize)]
-struct SectionJson<'a> {
-    index: usize,
-    /// Start of the averaged revolutions and of the spectra, m.
-    start_m: f64,
-    /// End of the averaged revolutions (start + N x C), m.
-    end_m: f64,
-    /// End of the spectra's segments, m.
-    psd_end_m: f64,
-    /// Mean speed, m/s.
-    speed_mps: f64,
-    revolutions: usize,
-    samples_per_revolution: usize,
-    circumference: &'a railrough_derive::separate::CircumferenceReport,
-    leak_corrected: bool,
-    rail: &'a ComponentBands,
-    wheel: &'a ComponentBands,
-    combined: &'a ComponentBands,
-    rail_psd_subtraction: &'a ComponentBands,
-    /// Per band: broadband comb rejection (dB), wheel harmonics in the band, the
-    /// non-synchronous content of the wheel estimate (dB re 1 um, and relative to the rail
-    /// and wheel levels in dB) and the leak warning.
-    comb_rejection: &'a [CombRejection],
-    /// Bands flagged by the comb diagnostic, nominal wavelength in m.
-    leak_warnings_m: Vec<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    narrowband: Option<&'a SeparatedNarrowband>,
-}
-
-#[derive(Debug, Serialize)]
-struct SettingsJson {
-    /// m
-    segment_length_m: f64,
-    segments: usize,
-    /// Fraction of the segment length.
-    overlap: f64,
-    /// Track the spectra of one section span, m.
-    spectrum_length_m: f64,
-    /// Track one separation section spans (and the step between sections), m.
-    section_length_m: f64,
-    /// Start of the first section, m.
-    start_m: f64,
-    revolutions: usize,
-    /// m
-    wheel_diameter_m: f64,
-    /// "model file" or "--wheel-diameter".
-    wheel_diameter_source: &'static str,
-    /// pi x wheel_diameter_m, m.
-    nominal_circumference_m: f64,
-    estimate_circumference: bool,
-    /// Half-width of the search as a fraction of the nominal circumference.
-    circumference_search: f64,
-    min_energy_gain: f64,
-    min_peak_to_median: f64,
-    leak_correction: bool,
-    /// dB: a band is flagged when its non-synchronous content exceeds the rail level minus
-    /// this much.
-    leak_warning_db: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct WheelOutJson {
-    path: String,
-    /// Sections whose wheel levels were energy-averaged.
-    sections_averaged: usize,
-    bands: usize,
-}
-
 /// Runs `railrough separate`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let inputs = [
@@ -233,186 +146,80 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         None => None,
     };
     let model = load_model(&args.input.model)?;
-    let (diameter, diameter_source) = match args.wheel_diameter {
-        Some(d) => (d, "--wheel-diameter"),
-        None => (model.vehicle.wheel_diameter, "model file"),
-    };
-    // The model file's range for the wheel diameter, also for the option.
-    railrough_dynamics::Vehicle {
-        wheel_diameter: diameter,
-        ..model.vehicle
-    }
-    .validate()
-    .context("--wheel-diameter")?;
-    let sep = SeparateSettings {
-        revolutions: args.revolutions as usize,
-        estimate_circumference: !args.no_estimate_circumference,
-        circumference_search: args.circumference_search / 100.0,
-        correct_leak: !args.no_leak_correction,
-        ..SeparateSettings::for_wheel_diameter(diameter)
-    };
-    let settings = DeriveSettings {
-        segment_length_m: args.segment_length,
-        segments: args.segments as usize,
+    let options = SeparateOptions {
+        speed: args.input.speed,
+        start: args.input.start,
+        revolutions: args.revolutions,
+        wheel_diameter: args.wheel_diameter,
+        no_estimate_circumference: args.no_estimate_circumference,
+        circumference_search: args.circumference_search,
+        no_leak_correction: args.no_leak_correction,
+        segment_length: args.segment_length,
+        segments: args.segments,
         // The narrowband PSDs are kept only when reported or plotted.
-        keep_narrowband: args.narrowband || args.plot.is_some(),
-        ..DeriveSettings::default()
+        narrowband: args.narrowband || args.plot.is_some(),
     };
-
-    let what = || format!("cannot separate {}", args.input.recording.display());
-    // Sections are separated while the recording is read (bounded memory, issue 9).
-    let opts = args
-        .input
-        .speed
-        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
-    let fs = stream::sample_rate_hz(&args.input.recording, &opts)?;
-    let mut st = separate_stream(model, settings, sep, args.input.start, fs).with_context(what)?;
-    let (fault_list, stats) = stream::read_chunked(
+    let mut read = None;
+    let mut d = railrough::separate_file_with_progress(
         &args.input.recording,
-        &opts,
-        args.input.start,
-        &mut stream::stderr_progress(ctx, std::time::Duration::from_secs(2)),
-        stream::CHUNK_ROWS,
-        &mut |t, a, x, bad, settled| st.push(t, a, x, bad, settled).with_context(what),
-    )?;
-    if let Some(a) = args.input.start {
-        let (first, end) = (stats.first_position_m, stats.covered_end_m);
-        if a >= end {
-            anyhow::bail!(
-                "--start {a} m lies outside the recording, which covers {first:.2}-{end:.2} m"
-            );
-        }
-    }
-    let (sections, skipped) = st.finish().with_context(what)?;
-    let d = Separation {
-        settings,
-        separate: sep,
-        section_length_m: separation_length_m(&sep, &settings),
-        sections,
-        skipped,
-    };
-    let (first_m, covered_end_m) = (stats.first_position_m, stats.covered_end_m);
-    let start_m = args.input.start.unwrap_or(first_m);
-    ctx.progress(format_args!(
-        "read {}: {} samples at {} Hz, {:.2} m of track from {:.2} m, {} fault(s); {} \
-         revolutions of a {:.4} m wheel per section",
-        args.input.recording.display(),
-        stats.rows,
-        stats.sample_rate_hz,
-        covered_end_m - first_m,
-        first_m,
-        fault_list.len(),
-        sep.revolutions,
-        sep.nominal_circumference_m
-    ));
+        &model,
+        &options,
+        &mut events(ctx, &mut read),
+    )
+    .map_err(lib)?;
+    let st = &d.settings;
+    print_read_summary(
+        ctx,
+        &args.input.recording,
+        read,
+        &format!(
+            "; {} revolutions of a {:.4} m wheel per section",
+            st.revolutions, st.nominal_circumference_m
+        ),
+    );
     ctx.progress(format_args!(
         "separated {} section(s), {} skipped",
         d.sections.len(),
         d.skipped.len()
     ));
 
-    let wheel_out = match (&args.wheel_out, wheel_file) {
-        (Some(path), Some(mut file)) => {
-            let w = wheel_spectrum(&d.sections)
-                .ok_or_else(|| anyhow::anyhow!("no separated section to store"))?;
-            let mut text = serde_json::to_string_pretty(&w)?;
-            text.push('\n');
-            file.writer()
-                .write_all(text.as_bytes())
-                .with_context(|| format!("cannot write --wheel-out {}", path.display()))?;
-            file.commit()?;
-            ctx.progress(format_args!(
-                "wrote the wheel spectrum ({} bands, {} section(s)) to {}",
-                w.bands.len(),
-                d.sections.len(),
-                path.display()
-            ));
-            Some(WheelOutJson {
-                path: path.display().to_string(),
-                sections_averaged: d.sections.len(),
-                bands: w.bands.len(),
-            })
-        }
-        _ => None,
-    };
+    if let (Some(path), Some(mut file)) = (&args.wheel_out, wheel_file) {
+        let w = d
+            .wheel_spectrum()
+            .ok_or_else(|| anyhow::anyhow!("no separated section to store"))?;
+        let mut text = serde_json::to_string_pretty(&w)?;
+        text.push('\n');
+        file.writer()
+            .write_all(text.as_bytes())
+            .with_context(|| format!("cannot write --wheel-out {}", path.display()))?;
+        file.commit()?;
+        ctx.progress(format_args!(
+            "wrote the wheel spectrum ({} bands, {} section(s)) to {}",
+            w.bands.len(),
+            d.sections.len(),
+            path.display()
+        ));
+        d.wheel_out = Some(WheelOutReport {
+            path: path.display().to_string(),
+            sections_averaged: d.sections.len(),
+            bands: w.bands.len(),
+        });
+    }
 
     if let Some(dir) = &args.plot {
         let n = write_plots(dir, &d)?;
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
-
-    let faults = stream::fault_reports(&fault_list);
+    if !args.narrowband {
+        for s in &mut d.sections {
+            s.narrowband = None;
+        }
+    }
     if args.json {
-        let report = Report {
-            sections: d
-                .sections
-                .iter()
-                .map(|s| section_json(s, args.narrowband))
-                .collect(),
-            skipped: &d.skipped,
-            faults,
-            settings: SettingsJson {
-                segment_length_m: settings.segment_length_m,
-                segments: settings.segments,
-                overlap: settings.overlap,
-                spectrum_length_m: settings.section_length_m(),
-                section_length_m: separation_length_m(&sep, &settings),
-                start_m,
-                revolutions: sep.revolutions,
-                wheel_diameter_m: diameter,
-                wheel_diameter_source: diameter_source,
-                nominal_circumference_m: sep.nominal_circumference_m,
-                estimate_circumference: sep.estimate_circumference,
-                circumference_search: sep.circumference_search,
-                min_energy_gain: sep.min_energy_gain,
-                min_peak_to_median: sep.min_peak_to_median,
-                leak_correction: sep.correct_leak,
-                leak_warning_db: LEAK_WARNING_DB,
-            },
-            recording: RecordingJson {
-                path: args.input.recording.display().to_string(),
-                samples: stats.rows,
-                sample_rate_hz: stats.sample_rate_hz,
-                duration_s: stats.duration_s,
-                position_source: position_source(stats.position_source),
-                first_position_m: first_m,
-                covered_end_m,
-            },
-            wheel_out,
-        };
-        return print_json(&report);
+        return print_json(&d);
     }
-    let text = text_report(&args, &d, &faults, start_m, diameter_source)?;
+    let text = text_report(&args, &d)?;
     print_stdout(&text)
-}
-
-fn section_json(s: &SeparatedSection, narrowband: bool) -> SectionJson<'_> {
-    SectionJson {
-        index: s.index,
-        start_m: s.start_m,
-        end_m: s.end_m,
-        psd_end_m: s.psd_end_m,
-        speed_mps: s.speed_mps,
-        revolutions: s.revolutions,
-        samples_per_revolution: s.samples_per_revolution,
-        circumference: &s.circumference,
-        leak_corrected: s.leak_corrected,
-        rail: &s.rail,
-        wheel: &s.wheel,
-        combined: &s.combined,
-        rail_psd_subtraction: &s.rail_psd_subtraction,
-        comb_rejection: &s.comb_rejection,
-        leak_warnings_m: warnings(s),
-        narrowband: narrowband.then_some(&s.narrowband),
-    }
-}
-
-fn warnings(s: &SeparatedSection) -> Vec<f64> {
-    s.comb_rejection
-        .iter()
-        .filter(|c| c.leak_warning)
-        .map(|c| c.wavelength_m)
-        .collect()
 }
 
 fn band_points(c: &ComponentBands) -> Vec<(f64, f64)> {
@@ -453,7 +260,7 @@ fn band_range(c: &ComponentBands) -> (f64, f64) {
     )
 }
 
-fn write_plots(dir: &Path, d: &Separation) -> anyhow::Result<usize> {
+fn write_plots(dir: &Path, d: &SeparateReport) -> anyhow::Result<usize> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create the --plot directory {}", dir.display()))?;
     let limit: Vec<(f64, f64)> = iso3095_2013_limit()
@@ -509,7 +316,8 @@ fn write_plots(dir: &Path, d: &Separation) -> anyhow::Result<usize> {
             series,
             markers: Vec::new(),
         };
-        let nb = &sec.narrowband;
+        let empty = SeparatedNarrowband::default();
+        let nb = sec.narrowband.as_ref().unwrap_or(&empty);
         let range = band_range(&sec.rail);
         let narrow = PlotSpec {
             title,
@@ -566,15 +374,9 @@ fn fmt_opt(v: Option<f64>, width: usize) -> String {
     }
 }
 
-fn text_report(
-    args: &Args,
-    d: &Separation,
-    faults: &[FaultReport],
-    start_m: f64,
-    diameter_source: &str,
-) -> anyhow::Result<String> {
+fn text_report(args: &Args, d: &SeparateReport) -> anyhow::Result<String> {
     let mut s = String::new();
-    let sep = &d.separate;
+    let st = &d.settings;
     writeln!(
         s,
         "recording: {}   model: {}",
@@ -586,15 +388,15 @@ fn text_report(
         "sections of {} revolutions (nominal circumference {:.4} m, wheel diameter from the {}), \
          {:.2} m each from {:.2} m; spectra over {} x {} m segments ({:.2} m); levels in dB re \
          1 um{}",
-        sep.revolutions,
-        sep.nominal_circumference_m,
-        diameter_source,
-        d.section_length_m,
-        start_m,
-        d.settings.segments,
-        d.settings.segment_length_m,
-        d.settings.section_length_m(),
-        if sep.correct_leak {
+        st.revolutions,
+        st.nominal_circumference_m,
+        st.wheel_diameter_source,
+        st.section_length_m,
+        st.start_m,
+        st.segments,
+        st.segment_length_m,
+        st.spectrum_length_m,
+        if st.leak_correction {
             ", corrected for the comb leak"
         } else {
             ", uncorrected"
@@ -651,7 +453,7 @@ fn text_report(
                 sec.wheel.floored_m
             )?;
         }
-        let flagged = warnings(sec);
+        let flagged = &sec.leak_warnings_m;
         if !flagged.is_empty() {
             writeln!(
                 s,
@@ -659,8 +461,7 @@ fn text_report(
                  roughness at {flagged:?} m: the rail levels there are low"
             )?;
         }
-        if args.narrowband {
-            let nb = &sec.narrowband;
+        if let (true, Some(nb)) = (args.narrowband, &sec.narrowband) {
             writeln!(
                 s,
                 "  narrowband roughness PSDs (as derived), line spacing {} cycles/m, m^2/(cycle/m):",
@@ -705,7 +506,7 @@ fn text_report(
         &summary,
         &d.skipped,
         "faults in the recording (their sections are skipped):",
-        faults,
+        &d.faults,
     )?;
     Ok(s)
 }

@@ -1,32 +1,18 @@
 //! `railrough simulate`: an axle-box acceleration recording from the moving-element
 //! vehicle-track simulator, with synthesised, measured or zero rail and wheel roughness.
 //!
-//! [`config`] reads the simulation file, [`roughness`] builds the profiles (band-limited to
-//! what the recording resolves), and [`run`] simulates and writes the recording, the
-//! profiles used and the summary.
+//! The library ([`railrough::simulate`]) reads the simulation file, builds the profiles and
+//! runs the simulator; this command writes the recording, the profiles used and the
+//! summary.
 
-mod config;
-mod roughness;
-
-use crate::commands::{print_json, Context};
+use crate::commands::{lib, print_json, Context};
 use crate::output::OutputFile;
 use anyhow::{bail, Context as _};
-use railrough_dynamics::{simulate, simulate_track, Contact, SpeedProfile};
+use railrough::simulate::config::Source;
+use railrough::simulate::roughness::{Built, ProfileReport};
+use railrough::simulate::speed_text;
 use railrough_io::{write_profile_to, write_recording};
-use roughness::{Built, Limit, ProfileReport};
-use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-
-/// Most samples one run may simulate: the simulator holds about
-/// [`BYTES_PER_SIMULATED_SAMPLE`] bytes per sample (output columns, the roughness profiles
-/// at sub-sample spacing and their synthesis), so 2e7 samples (13 minutes at 25.6 kHz)
-/// stay below 2 GB.
-pub const MAX_SIMULATED_SAMPLES: usize = 20_000_000;
-
-/// Peak memory per simulated sample, bytes (measured: 177 MB for 1.92 M samples of the
-/// Table 1 example at 25.6 kHz, rounded up).
-const BYTES_PER_SIMULATED_SAMPLE: usize = 100;
 
 /// The simulation file's schema, shown after `railrough simulate --help`.
 const SCHEMA_HELP: &str = "\
@@ -111,93 +97,10 @@ pub struct Args {
     pub dry_run: bool,
 }
 
-/// The JSON document of `railrough simulate --json`.
-#[derive(Debug, Serialize)]
-struct Report {
-    /// The simulation file.
-    config: String,
-    /// False for --dry-run (then `samples` is the planned count and no ABA figures).
-    simulated: bool,
-    /// Output samples.
-    samples: usize,
-    /// Time of the last sample, s.
-    duration_s: f64,
-    /// Track length travelled, m.
-    length_m: f64,
-    /// Track position of the first sample, m.
-    start_m: f64,
-    sample_rate_hz: f64,
-    /// Lowest and highest speed over the run, m/s.
-    speed_min_mps: f64,
-    speed_max_mps: f64,
-    /// "constant", "time-table" or "position-table".
-    speed_profile: &'static str,
-    /// Shortest wavelength the recording resolves, 2 v_max / f_s, m.
-    nyquist_wavelength_m: f64,
-    /// P2 of the model (the displacement-transfer peak), Hz; null if it cannot be located.
-    p2_hz: Option<f64>,
-    /// Peak of |H|, Hz.
-    p2_accel_peak_hz: Option<f64>,
-    contact: ContactReport,
-    /// RMS of the upward axle-box acceleration over the recording, m/s^2.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    rms_accel_mps2: Option<f64>,
-    /// Largest |acceleration|, m/s^2.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    max_abs_accel_mps2: Option<f64>,
-    /// Samples at which the wheel was out of contact (Hertz contact only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    loss_of_contact_samples: Option<usize>,
-    rail: ProfileReport,
-    wheel: ProfileReport,
-    /// Files written.
-    files: Files,
-    warnings: Vec<String>,
-    /// Wall time of the simulation step, s.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    simulation_time_s: Option<f64>,
-}
-
-#[derive(Debug, Serialize)]
-struct ContactReport {
-    /// "linear" or "hertz".
-    model: &'static str,
-    /// Static wheel load, N (Hertz only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    static_load_n: Option<f64>,
-}
-
-#[derive(Debug, Serialize, Default)]
-struct Files {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    recording: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    rail_profile: Option<String>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    wheel_profile: Option<String>,
-}
-
 /// Runs `railrough simulate`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
-    let cfg = config::load(&args.config)?;
-    let run = &cfg.run;
-    let (speed_min, speed_max, duration_s) = speed_range(&run.speed, run.length_m)?;
-    // The simulator's own count: samples while the position is at most the length. Checked
-    // before any profile or output buffer is allocated.
-    let planned_f = (duration_s * run.sample_rate_hz + 1e-9).floor() + 1.0;
-    if !(planned_f.is_finite() && planned_f <= MAX_SIMULATED_SAMPLES as f64) {
-        bail!(
-            "{}: {} m at {} m/s and {} Hz is {planned_f:.3e} samples, more than the \
-             {MAX_SIMULATED_SAMPLES} one run may write (about {} GB of memory); simulate \
-             shorter runs",
-            cfg.path.display(),
-            run.length_m,
-            speed_text(speed_min, speed_max),
-            run.sample_rate_hz,
-            MAX_SIMULATED_SAMPLES * BYTES_PER_SIMULATED_SAMPLE / 1_000_000_000
-        );
-    }
-    let planned = planned_f as usize;
+    let plan = railrough::plan_simulation(&args.config).map_err(lib)?;
+    let cfg = &plan.config;
     let profile_paths = args.roughness_out.as_deref().map(|prefix| {
         (
             with_suffix(prefix, "-rail.csv"),
@@ -216,7 +119,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             ("rail_profile", &cfg.rail.source),
             ("wheel_profile", &cfg.wheel.source),
         ] {
-            if let config::Source::File(p) = source {
+            if let Source::File(p) = source {
                 inputs.push((key, p.as_path()));
             }
         }
@@ -236,90 +139,24 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         };
         outputs = Some((recording, profiles));
     }
-    let limit = Limit {
-        nyquist_wavenumber: run.sample_rate_hz / (2.0 * speed_max),
-        speed_max_mps: speed_max,
-        sample_rate_hz: run.sample_rate_hz,
-    };
-    let rail = roughness::rail(&cfg.rail, run.length_m, limit, &cfg.path)?;
-    let wheel = roughness::wheel(
-        &cfg.wheel,
-        cfg.model.vehicle.wheel_diameter,
-        limit,
-        &cfg.path,
-    )?;
-    let mut warnings: Vec<String> = rail
-        .warnings
-        .iter()
-        .chain(&wheel.warnings)
-        .cloned()
-        .collect();
-    if cfg.static_wheel_load_n > 0.0 && !cfg.uses_track_simulator() {
-        warnings.push(format!(
-            "note: static_wheel_load = {} N excites nothing on the continuous euler-winkler \
-             track (there are no sleepers to pass)",
-            cfg.static_wheel_load_n
-        ));
-    }
-    if let Some(p0) = cfg.unused_static_load_n {
-        warnings.push(format!(
-            "note: static_load = {p0} N in [contact] is not used by the linear contact"
-        ));
-    }
-    for w in &warnings {
+    let report = &plan.report;
+    for w in &report.warnings {
         ctx.progress(w);
     }
     ctx.progress(format_args!(
-        "{}: {} m at {} m/s, {} Hz, {planned} samples; rail: {}; wheel: {}",
+        "{}: {} m at {} m/s, {} Hz, {} samples; rail: {}; wheel: {}",
         cfg.path.display(),
-        run.length_m,
-        speed_text(speed_min, speed_max),
-        run.sample_rate_hz,
-        describe(&rail.report),
-        describe(&wheel.report),
+        report.length_m,
+        speed_text(report.speed_min_mps, report.speed_max_mps),
+        report.sample_rate_hz,
+        report.samples,
+        describe(&plan.rail.report),
+        describe(&plan.wheel.report),
     ));
-
-    let p2 = railrough_dynamics::p2(&cfg.model).ok();
-    let (contact_name, static_load_n) = match cfg.contact {
-        Contact::Hertz { static_load_n } => ("hertz", Some(static_load_n)),
-        _ => ("linear", None),
-    };
-    let mut report = Report {
-        config: cfg.path.display().to_string(),
-        simulated: false,
-        samples: planned,
-        duration_s: (planned - 1) as f64 / run.sample_rate_hz,
-        length_m: run.length_m,
-        start_m: rail.start_m,
-        sample_rate_hz: run.sample_rate_hz,
-        speed_min_mps: speed_min,
-        speed_max_mps: speed_max,
-        speed_profile: match run.speed {
-            SpeedProfile::Constant(_) => "constant",
-            SpeedProfile::TimeTable(_) => "time-table",
-            _ => "position-table",
-        },
-        nyquist_wavelength_m: limit.nyquist_wavelength_m(),
-        p2_hz: p2.map(|p| p.displacement_peak_hz),
-        p2_accel_peak_hz: p2.map(|p| p.accel_peak_hz),
-        contact: ContactReport {
-            model: contact_name,
-            static_load_n,
-        },
-        rms_accel_mps2: None,
-        max_abs_accel_mps2: None,
-        loss_of_contact_samples: None,
-        rail: rail.report.clone(),
-        wheel: wheel.report.clone(),
-        files: Files::default(),
-        warnings,
-        simulation_time_s: None,
-    };
-
     if args.dry_run {
         ctx.progress("dry run: nothing simulated or written");
         return if args.json {
-            print_json(&report)
+            print_json(report)
         } else {
             Ok(())
         };
@@ -329,88 +166,35 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         bail!("--out <PATH> is required unless --dry-run is given");
     };
 
-    let started = Instant::now();
     let bar = ctx.progress_bar(1000, "simulating");
-    let rail_at = |x: f64| rail.profile.at(x);
-    let wheel_at = |s: f64| wheel.profile.at(s);
-    let mut on_progress = |fraction: f64| bar.set_position((fraction * 1000.0).round() as u64);
-    // The discrete and two-layer tracks run in the fixed-frame simulator, the
-    // Euler-Winkler track in the moving-element one.
-    let out = if cfg.uses_track_simulator() {
-        simulate_track(
-            &cfg.model,
-            &run.speed,
-            run.length_m,
-            run.sample_rate_hz,
-            &rail_at,
-            &wheel_at,
-            cfg.contact,
-            cfg.static_wheel_load_n,
-            &cfg.track_settings,
-            &mut on_progress,
-        )
-    } else {
-        simulate(
-            &cfg.model,
-            &run.speed,
-            run.length_m,
-            run.sample_rate_hz,
-            &rail_at,
-            &wheel_at,
-            cfg.contact,
-            &cfg.settings,
-            &mut on_progress,
-        )
-    };
+    let out = plan.run(&mut |fraction: f64| bar.set_position((fraction * 1000.0).round() as u64));
     bar.finish_and_clear();
-    let out = out.context("simulation failed")?;
-    let elapsed = started.elapsed().as_secs_f64();
-
-    let positions: Vec<f64> = out.position_m.iter().map(|x| x + rail.start_m).collect();
-    if let Some(i) = out.accel_mps2.iter().position(|a| !a.is_finite()) {
-        bail!(
-            "simulation failed: the acceleration is not finite at t = {} s; check the model \
-             and the roughness amplitude",
-            out.time_s[i]
-        );
-    }
+    let out = out.map_err(lib)?;
     write_recording(
         &mut recording.writer(),
         &out.time_s,
-        &positions,
+        &out.position_m,
         &out.accel_mps2,
     )
     .context("cannot write --out")?;
     recording.commit()?;
+    let mut report = out.report;
     report.files.recording = Some(out_path.display().to_string());
     if let (Some((r, w)), Some((rf, wf))) = (&profile_paths, profile_files) {
-        write_profile(rf, &rail)?;
-        write_profile(wf, &wheel)?;
+        write_profile(rf, &plan.rail)?;
+        write_profile(wf, &plan.wheel)?;
         report.files.rail_profile = Some(r.display().to_string());
         report.files.wheel_profile = Some(w.display().to_string());
     }
-
-    let n = out.accel_mps2.len();
-    let rms = (out.accel_mps2.iter().map(|a| a * a).sum::<f64>() / n as f64).sqrt();
-    let max_abs = out.accel_mps2.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-    report.simulated = true;
-    report.samples = n;
-    report.duration_s = out.time_s.last().copied().unwrap_or(0.0);
-    report.rms_accel_mps2 = Some(rms);
-    report.max_abs_accel_mps2 = Some(max_abs);
-    report.loss_of_contact_samples = Some(out.loss_of_contact_samples);
-    report.simulation_time_s = Some(elapsed);
-
+    let (n, rms) = (report.samples, report.rms_accel_mps2.unwrap_or(f64::NAN));
+    let elapsed = report.simulation_time_s.unwrap_or(f64::NAN);
     ctx.progress(format_args!(
         "wrote {}: {n} samples over {:.3} s, rms ABA {rms:.4} m/s^2, simulated in {elapsed:.2} s",
         out_path.display(),
         report.duration_s
     ));
-    if out.loss_of_contact_samples > 0 {
-        ctx.progress(format_args!(
-            "note: the wheel lost contact at {} samples",
-            out.loss_of_contact_samples
-        ));
+    if let Some(lost) = report.loss_of_contact_samples.filter(|&l| l > 0) {
+        ctx.progress(format_args!("note: the wheel lost contact at {lost} samples"));
     }
     if let Some((r, w)) = &profile_paths {
         ctx.progress(format_args!("wrote {} and {}", r.display(), w.display()));
@@ -419,38 +203,6 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         print_json(&report)?;
     }
     Ok(())
-}
-
-/// Lowest and highest speed (m/s) reached while travelling `length_m`, and the time taken
-/// (s). Speeds are linear between table rows, so the extremes are at the ends of the run or
-/// at rows inside it.
-fn speed_range(speed: &SpeedProfile, length_m: f64) -> anyhow::Result<(f64, f64, f64)> {
-    let duration = speed.time_at(length_m)?;
-    let mut speeds = vec![speed.state_at(0.0)?.1, speed.state_at(duration)?.1];
-    match speed {
-        SpeedProfile::Constant(_) => {}
-        SpeedProfile::TimeTable(rows) => speeds.extend(
-            rows.iter()
-                .filter(|(t, _)| *t > 0.0 && *t < duration)
-                .map(|r| r.1),
-        ),
-        SpeedProfile::PositionTable(rows) => speeds.extend(
-            rows.iter()
-                .filter(|(x, _)| *x > 0.0 && *x < length_m)
-                .map(|r| r.1),
-        ),
-    }
-    let min = speeds.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = speeds.iter().copied().fold(0.0, f64::max);
-    Ok((min, max, duration))
-}
-
-fn speed_text(min: f64, max: f64) -> String {
-    if (max - min).abs() <= 1e-12 * max {
-        format!("{max}")
-    } else {
-        format!("{min:.3}-{max:.3}")
-    }
 }
 
 fn describe(r: &ProfileReport) -> String {

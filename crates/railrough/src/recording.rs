@@ -1,16 +1,16 @@
-//! Faults as the analysis commands report them, and the whole-file loader.
+//! Faults as the reports list them, and the whole-file loader.
 //!
-//! The commands stream their recordings ([`super::stream`]); the whole-file loader (read
+//! The jobs stream their recordings ([`crate::stream`]); the whole-file loader (read
 //! everything, turn faults into excluded runs, clamp reversing positions) is kept as the
 //! independent reference the streamed path is tested against.
 
 #[cfg(test)]
-use anyhow::Context as _;
+use crate::error::{Error, Message};
 #[cfg(test)]
 use railrough_derive::{BadRange, Samples};
 #[cfg(test)]
 use railrough_io::{read_recording, Fault, FaultKind, ReadOptions, Recording};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 #[cfg(test)]
 use std::path::Path;
 
@@ -24,14 +24,19 @@ pub struct Loaded {
     pub bad: Vec<BadRange>,
 }
 
-/// One fault as reported in the JSON output.
-#[derive(Debug, Clone, Serialize)]
+/// One fault of a recording as the reports list it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FaultReport {
-    pub kind: &'static str,
+    /// The fault kind (`gap`, `nonfinite`, `clipped`, `stopped`, `reversing`, `jump`), or
+    /// `unlisted` for the entry that counts the faults past the listed ones.
+    pub kind: String,
+    /// First sample of the fault and one past its last (0-based data rows).
     pub start_index: usize,
     pub end_index: usize,
+    /// Positions of the first and last sample, m.
     pub start_m: f64,
     pub end_m: f64,
+    /// What was found, with the values involved.
     pub detail: String,
 }
 
@@ -54,7 +59,7 @@ impl Loaded {
 #[cfg(test)]
 fn report(f: &Fault) -> FaultReport {
     FaultReport {
-        kind: f.kind.name(),
+        kind: f.kind.name().to_string(),
         start_index: f.start_index,
         end_index: f.end_index,
         start_m: f.start_m,
@@ -65,13 +70,15 @@ fn report(f: &Fault) -> FaultReport {
 
 /// Reads `path` (with `--speed` when the file has neither positions nor speeds).
 #[cfg(test)]
-pub fn load(path: &Path, speed_mps: Option<f64>) -> anyhow::Result<Loaded> {
+pub fn load(path: &Path, speed_mps: Option<f64>) -> Result<Loaded, Error> {
     let opts = match speed_mps {
         Some(v) => ReadOptions::with_speed(v),
         None => ReadOptions::default(),
     };
-    let rec = read_recording(path, &opts)
-        .with_context(|| format!("cannot use recording {}", path.display()))?;
+    let rec = read_recording(path, &opts).map_err(|cause| Error::Io {
+        context: Message::text(format!("cannot use recording {}", path.display())),
+        cause,
+    })?;
     let mut position_m = rec.position_m.clone();
     let mut furthest = f64::NEG_INFINITY;
     for x in position_m.iter_mut() {

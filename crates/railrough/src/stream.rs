@@ -1,20 +1,138 @@
-//! Streaming derivation for `railrough derive`: the recording (CSV or Parquet, by extension)
-//! is read in chunks and each section is derived as soon as its samples and faults are
-//! complete, so memory stays bounded by a few sections and a chunk whatever the recording's
-//! length (issue 9). The result is the whole-file loader's ([`super::recording::load`] then
-//! `derive_recording`): positions are clamped to the furthest point reached and faults
-//! become the same excluded runs.
+//! Streaming: the recording (a CSV or Parquet file, by extension, or arrays in memory) is
+//! read in chunks and each section is derived, identified or separated as soon as its
+//! samples and faults are complete, so memory stays bounded by a few sections and a chunk
+//! whatever the recording's length. The result is the whole-file loader's
+//! ([`crate::recording::load`] then `derive_recording`): positions are clamped to the
+//! furthest point reached and faults become the same excluded runs.
 
-use anyhow::Context as _;
 use railrough_derive::{BadRange, Derivation, DeriveSettings, StreamDeriver, TrackSource};
 use railrough_io::{
-    Chunk, Fault, FaultKind, IoError, PositionSource, ReadOptions, RecordingFormat, RecordingReader,
+    ArraySource, Arrays, Chunk, Fault, FaultKind, IoError, PositionSource, ReadOptions,
+    RecordingFormat, RecordingReader, SampleTimes,
 };
+use std::fs::File;
 use std::path::Path;
-use std::time::{Duration, Instant};
 
-use super::recording::FaultReport;
-use super::Context;
+use crate::error::{Error, Message};
+use crate::recording::FaultReport;
+use crate::Samples;
+
+/// Where a recording comes from.
+#[derive(Debug, Clone, Copy)]
+pub enum Input<'a> {
+    /// A CSV or Parquet file (by its extension).
+    File(&'a Path),
+    /// Arrays in memory.
+    Samples(&'a Samples<'a>),
+}
+
+impl Input<'_> {
+    /// The recording as messages and reports name it: the file's path, or "the recording".
+    pub fn name(&self) -> String {
+        match self {
+            Input::File(p) => p.display().to_string(),
+            Input::Samples(_) => "the recording".to_string(),
+        }
+    }
+
+    /// The file's path as the reports give it (`None` for arrays).
+    pub fn path(&self) -> Option<String> {
+        match self {
+            Input::File(p) => Some(p.display().to_string()),
+            Input::Samples(_) => None,
+        }
+    }
+
+    /// The context of a reading error: "cannot use recording <path>" or "cannot use the
+    /// recording".
+    fn read_context(&self) -> Message {
+        match self {
+            Input::File(p) => Message::text(format!("cannot use recording {}", p.display())),
+            Input::Samples(_) => Message::text("cannot use the recording"),
+        }
+    }
+
+    /// Opens the reader.
+    fn open(&self, opts: &ReadOptions) -> Result<Source<'_>, Error> {
+        let wrap = |cause| Error::Io {
+            context: self.read_context(),
+            cause,
+        };
+        match self {
+            Input::File(p) => RecordingReader::open(p, opts).map(Source::File).map_err(wrap),
+            Input::Samples(s) => {
+                let arrays = s.arrays()?;
+                RecordingReader::from_arrays(arrays, opts)
+                    .map(Source::Arrays)
+                    .map_err(wrap)
+            }
+        }
+    }
+}
+
+/// An open reader of either kind.
+enum Source<'a> {
+    File(RecordingReader<File>),
+    Arrays(RecordingReader<ArraySource<'a>>),
+}
+
+impl Source<'_> {
+    fn sample_rate_hz(&self) -> f64 {
+        match self {
+            Source::File(r) => r.sample_rate_hz(),
+            Source::Arrays(r) => r.sample_rate_hz(),
+        }
+    }
+
+    fn position_source(&self) -> PositionSource {
+        match self {
+            Source::File(r) => r.position_source(),
+            Source::Arrays(r) => r.position_source(),
+        }
+    }
+
+    fn next_chunk(&mut self, rows: usize) -> Result<Option<Chunk>, IoError> {
+        match self {
+            Source::File(r) => r.next_chunk(rows),
+            Source::Arrays(r) => r.next_chunk(rows),
+        }
+    }
+}
+
+impl<'a> Samples<'a> {
+    /// The arrays as the reader takes them; errors for a missing or doubled time axis.
+    fn arrays(&self) -> Result<Arrays<'a>, Error> {
+        let time = match (self.time_s, self.sample_rate_hz) {
+            (Some(t), None) => SampleTimes::Times(t),
+            (None, Some(fs)) => {
+                if !(fs.is_finite() && fs > 0.0) {
+                    return Err(Error::invalid_text(format!(
+                        "sample_rate_hz = {fs} is not allowed: the sample rate must be finite \
+                         and greater than 0 Hz"
+                    )));
+                }
+                SampleTimes::Rate(fs)
+            }
+            (None, None) => {
+                return Err(Error::invalid_text(
+                    "the recording has no time axis: give time_s (s) or sample_rate_hz (Hz)",
+                ))
+            }
+            (Some(_), Some(_)) => {
+                return Err(Error::invalid_text(
+                    "the recording has two time axes: give time_s (s) or sample_rate_hz (Hz), \
+                     not both",
+                ))
+            }
+        };
+        Ok(Arrays {
+            time,
+            accel_mps2: self.accel_mps2,
+            position_m: self.position_m,
+            speed_mps: self.speed_mps,
+        })
+    }
+}
 
 /// Rows read per chunk: 64 Ki rows are 2 MiB of samples, small next to a section's buffer
 /// at high rates and large enough that per-chunk work (fault hand-over, section readiness)
@@ -34,8 +152,8 @@ pub struct StreamStats {
     pub duration_s: f64,
     /// Where positions came from.
     pub position_source: PositionSource,
-    /// Format the recording was read as.
-    pub format: RecordingFormat,
+    /// Format the recording was read as (`None`: arrays in memory).
+    pub format: Option<RecordingFormat>,
     /// Position of the first sample, m.
     pub first_position_m: f64,
     /// End of the covered track: the last (clamped) position plus one sample interval of
@@ -112,12 +230,6 @@ impl FaultLog {
         self.total
     }
 
-    /// Whether no fault was found.
-    #[allow(dead_code)] // The pair of `len`.
-    pub fn is_empty(&self) -> bool {
-        self.total == 0
-    }
-
     /// The listed faults, ordered by start index.
     #[cfg(test)]
     pub fn listed(&self) -> &[Fault] {
@@ -137,7 +249,7 @@ pub fn fault_reports(faults: &FaultLog) -> Vec<FaultReport> {
         .listed
         .iter()
         .map(|f| FaultReport {
-            kind: f.kind.name(),
+            kind: f.kind.name().to_string(),
             start_index: f.start_index,
             end_index: f.end_index,
             start_m: f.start_m,
@@ -152,7 +264,7 @@ pub fn fault_reports(faults: &FaultLog) -> Vec<FaultReport> {
             .map(|(k, n)| format!("{k} {n}"))
             .collect();
         out.push(FaultReport {
-            kind: "unlisted",
+            kind: "unlisted".to_string(),
             start_index: i0,
             end_index: i1,
             start_m: x0,
@@ -168,7 +280,7 @@ pub fn fault_reports(faults: &FaultLog) -> Vec<FaultReport> {
     out
 }
 
-/// Derives roughness spectra from the recording at `path` while reading it.
+/// Derives roughness spectra from the recording while reading it.
 ///
 /// Reads chunks of [`CHUNK_ROWS`] rows; clamps positions that go back (reversing faults) to
 /// the furthest point reached, carried across chunks; hands each chunk's faults to the
@@ -179,71 +291,95 @@ pub fn fault_reports(faults: &FaultLog) -> Vec<FaultReport> {
 /// Errors: reading errors say "cannot use recording <path>", derivation errors (no section
 /// fits, none usable, a start before the recording) "cannot derive <path>".
 pub fn derive_streaming(
-    path: &Path,
+    input: Input<'_>,
     opts: &ReadOptions,
     settings: DeriveSettings,
     track: TrackSource,
     start_m: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
-) -> anyhow::Result<(Derivation, FaultLog, StreamStats)> {
-    derive_chunked(path, opts, settings, track, start_m, progress, CHUNK_ROWS)
+) -> Result<(Derivation, FaultLog, StreamStats), Error> {
+    derive_chunked(input, opts, settings, track, start_m, progress, CHUNK_ROWS)
 }
 
 /// [`derive_streaming`] with chunks of `chunk_rows` rows.
 fn derive_chunked(
-    path: &Path,
+    input: Input<'_>,
     opts: &ReadOptions,
     settings: DeriveSettings,
     track: TrackSource,
     start_m: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
     chunk_rows: usize,
-) -> anyhow::Result<(Derivation, FaultLog, StreamStats)> {
-    let derive_ctx = || format!("cannot derive {}", path.display());
-    let sample_rate_hz = sample_rate_hz(path, opts)?;
+) -> Result<(Derivation, FaultLog, StreamStats), Error> {
+    let derive_error = |cause| {
+        Error::derive(Message::text(format!("cannot derive {}", input.name())), cause)
+    };
+    let source = input.open(opts)?;
+    let sample_rate_hz = source.sample_rate_hz();
     let mut deriver =
-        StreamDeriver::new(settings, track, start_m, sample_rate_hz).with_context(derive_ctx)?;
+        StreamDeriver::new(settings, track, start_m, sample_rate_hz).map_err(derive_error)?;
     let (faults, mut stats) = read_chunked(
-        path,
-        opts,
+        input,
+        source,
         start_m,
         progress,
         chunk_rows,
-        &mut |t, a, x, bad, settled| deriver.push(t, a, x, bad, settled).with_context(derive_ctx),
+        &mut |t, a, x, bad, settled| deriver.push(t, a, x, bad, settled).map_err(derive_error),
     )?;
     stats.peak_buffered_samples = deriver.peak_buffered();
-    let derivation = deriver.finish().with_context(derive_ctx)?;
+    let derivation = deriver.finish().map_err(derive_error)?;
     Ok((derivation, faults, stats))
 }
 
 /// What [`read_chunked`] hands each chunk to: (time s, accel m/s^2, position m, the chunk's
 /// faults as excluded runs, the settled index) -> sections completed.
 pub type ChunkSink<'a> =
-    dyn FnMut(&[f64], &[f64], &[f64], Vec<BadRange>, usize) -> anyhow::Result<usize> + 'a;
+    dyn FnMut(&[f64], &[f64], &[f64], Vec<BadRange>, usize) -> Result<usize, Error> + 'a;
 
-/// The sample rate of the recording at `path` (read from its first rows).
-pub fn sample_rate_hz(path: &Path, opts: &ReadOptions) -> anyhow::Result<f64> {
-    Ok(RecordingReader::open(path, opts)
-        .with_context(|| format!("cannot use recording {}", path.display()))?
-        .sample_rate_hz())
+/// Opens the recording (its first rows are read, to find the sample rate) and streams it
+/// through `push` ([`read_chunked`]) once `make_sink` has built the consumer for its sample
+/// rate (Hz).
+pub fn stream_recording<S>(
+    input: Input<'_>,
+    opts: &ReadOptions,
+    start_m: Option<f64>,
+    progress: &mut dyn FnMut(&Progress),
+    make: impl FnOnce(f64) -> Result<S, Error>,
+    push: impl FnMut(&mut S, &[f64], &[f64], &[f64], Vec<BadRange>, usize) -> Result<usize, Error>,
+) -> Result<(S, FaultLog, StreamStats), Error> {
+    let source = input.open(opts)?;
+    let mut sink = make(source.sample_rate_hz())?;
+    let mut push = push;
+    let (faults, stats) = read_chunked(
+        input,
+        source,
+        start_m,
+        progress,
+        CHUNK_ROWS,
+        &mut |t, a, x, bad, settled| push(&mut sink, t, a, x, bad, settled),
+    )?;
+    Ok((sink, faults, stats))
 }
 
-/// Reads the recording at `path` in chunks of `chunk_rows` rows on a reader thread (one
-/// chunk ahead), clamps positions that go back to the furthest point reached (carried
-/// across chunks), and hands each chunk to `push` as (time, accel, position, its faults as
+/// Reads the recording in chunks of `chunk_rows` rows on a reader thread (one chunk
+/// ahead), clamps positions that go back to the furthest point reached (carried across
+/// chunks), and hands each chunk to `push` as (time, accel, position, its faults as
 /// excluded runs, the settled index); `push` returns how many sections it completed.
 /// Returns every fault (ordered by start index) and what was read (`peak_buffered_samples`
 /// is left 0 for the caller).
-pub fn read_chunked(
-    path: &Path,
-    opts: &ReadOptions,
+fn read_chunked(
+    input: Input<'_>,
+    source: Source<'_>,
     start_m: Option<f64>,
     progress: &mut dyn FnMut(&Progress),
     chunk_rows: usize,
     push: &mut ChunkSink<'_>,
-) -> anyhow::Result<(FaultLog, StreamStats)> {
-    let read_ctx = || format!("cannot use recording {}", path.display());
-    let mut reader = RecordingReader::open(path, opts).with_context(read_ctx)?;
+) -> Result<(FaultLog, StreamStats), Error> {
+    let read_error = |cause| Error::Io {
+        context: input.read_context(),
+        cause,
+    };
+    let mut reader = source;
     let sample_rate_hz = reader.sample_rate_hz();
     let position_source = reader.position_source();
     let mut faults = FaultLog::default();
@@ -256,7 +392,7 @@ pub fn read_chunked(
     // processing, so the two overlap; the channel holds one chunk, which bounds the memory
     // to three chunks beside the section buffer.
     let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Chunk, IoError>>(1);
-    std::thread::scope(|scope| -> anyhow::Result<()> {
+    std::thread::scope(|scope| -> Result<(), Error> {
         scope.spawn(move || {
             let mut furthest = f64::NEG_INFINITY;
             loop {
@@ -276,16 +412,18 @@ pub fn read_chunked(
             }
         });
         for next in rx {
-            let mut chunk = next.with_context(read_ctx)?;
+            let mut chunk = next.map_err(read_error)?;
             let n = chunk.len();
             if rows == 0 && n > 0 {
                 first_t = chunk.time_s[0];
                 first_x = chunk.position_m[0];
                 if let Some(a) = start_m {
                     if a < first_x {
-                        anyhow::bail!(
-                            "--start {a} m lies before the recording, which starts at {first_x:.2} m"
-                        );
+                        return Err(Error::invalid(Message::default().option("start").and(
+                            format!(
+                                " {a} m lies before the recording, which starts at {first_x:.2} m"
+                            ),
+                        )));
                     }
                 }
             }
@@ -331,7 +469,10 @@ pub fn read_chunked(
         sample_rate_hz,
         duration_s: last_t - first_t,
         position_source,
-        format: RecordingFormat::from_path(path),
+        format: match input {
+            Input::File(p) => Some(RecordingFormat::from_path(p)),
+            Input::Samples(_) => None,
+        },
         first_position_m: first_x,
         covered_end_m,
         peak_buffered_samples: 0,
@@ -351,28 +492,10 @@ fn clamp_positions(position_m: &mut [f64], furthest: &mut f64) {
     }
 }
 
-/// A progress callback that prints a line on standard error at most every `every`
-/// (nothing when quiet): rows, recording time and track read, sections done.
-pub fn stderr_progress(ctx: &Context, every: Duration) -> impl FnMut(&Progress) + '_ {
-    let mut last = Instant::now();
-    move |p: &Progress| {
-        if last.elapsed() >= every {
-            last = Instant::now();
-            ctx.progress(format_args!(
-                "  read {:.1} M rows ({:.0} s of recording, {:.0} m of track), {} section(s) done",
-                p.rows as f64 / 1e6,
-                p.elapsed_recording_s,
-                p.position_m,
-                p.sections
-            ));
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::commands::recording;
+    use crate::recording;
     use railrough_derive::derive_recording;
     use railrough_dynamics::Model;
 
@@ -447,7 +570,7 @@ mod tests {
         for chunk in [4093, 50_000, CHUNK_ROWS] {
             let mut calls = 0;
             let (d, faults, stats) = derive_chunked(
-                &path,
+                Input::File(&path),
                 &ReadOptions::default(),
                 settings,
                 track.clone(),
@@ -504,7 +627,7 @@ mod tests {
         }
         std::fs::write(&path, s).unwrap();
         let e = derive_streaming(
-            &path,
+            Input::File(&path),
             &ReadOptions::default(),
             DeriveSettings::default(),
             TrackSource::Fixed(Model::table1()),
@@ -512,11 +635,13 @@ mod tests {
             &mut |_| {},
         )
         .unwrap_err();
-        let msg = format!("{e:#}");
+        assert!(e.is_input());
+        let msg = e.cli_message();
         assert!(
             msg.contains("--start 5 m lies before the recording") && msg.contains("10.00"),
             "{msg}"
         );
+        assert!(e.to_string().starts_with("start 5 m lies before"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -26,7 +26,8 @@
 //! circumference pi D.
 
 use super::config::{Corrugation, CorrugationSize, NamedSpectrum, RailConfig, Source, WheelConfig};
-use anyhow::{anyhow, bail, Context as _};
+use crate::error::Error;
+use crate::simulate::{anyhow, bail, Context as _};
 use railrough_io::read_profile_csv;
 use railrough_spectra::{
     add_corrugation, amplitude_from_band_level, band_level_from_amplitude, synthesize,
@@ -140,7 +141,7 @@ pub fn rail(
     length_m: f64,
     limit: Limit,
     sim_path: &Path,
-) -> anyhow::Result<Built> {
+) -> Result<Built, Error> {
     let mut warnings = Vec::new();
     let (mut profile, start_m, mut report) = match &cfg.source {
         Source::File(file) => {
@@ -213,7 +214,7 @@ pub fn wheel(
     diameter_m: f64,
     limit: Limit,
     sim_path: &Path,
-) -> anyhow::Result<Built> {
+) -> Result<Built, Error> {
     let circumference = std::f64::consts::PI * diameter_m;
     let mut warnings = Vec::new();
     let (mut profile, mut report) = match &cfg.source {
@@ -325,7 +326,7 @@ fn shortest_band(
     limit: Limit,
     key: &str,
     sim_path: &Path,
-) -> anyhow::Result<Band> {
+) -> Result<Band, Error> {
     target
         .spectrum
         .bands
@@ -358,7 +359,7 @@ fn spacing(shortest: Option<Band>, corrugation: &[Corrugation]) -> f64 {
 }
 
 /// A zero periodic profile of period `length_m` at spacing at most `dx_m`.
-fn zeros(length_m: f64, dx_m: f64) -> anyhow::Result<Profile> {
+fn zeros(length_m: f64, dx_m: f64) -> Result<Profile, Error> {
     let count = (length_m / dx_m - 1e-9).ceil().max(2.0);
     if count > 1e9 {
         bail!("a profile of {length_m} m at {dx_m} m spacing needs {count} samples, too many");
@@ -369,7 +370,7 @@ fn zeros(length_m: f64, dx_m: f64) -> anyhow::Result<Profile> {
 
 /// Reads a profile file and checks that it is uniformly spaced: (first position, mean
 /// step, values).
-fn read_uniform(file: &Path, key: &str, sim_path: &Path) -> anyhow::Result<(f64, f64, Vec<f64>)> {
+fn read_uniform(file: &Path, key: &str, sim_path: &Path) -> Result<(f64, f64, Vec<f64>), Error> {
     let (xs, values) = read_profile_csv(file).with_context(|| {
         format!(
             "cannot read {key} of {} (columns position_m, roughness_m)",
@@ -416,7 +417,7 @@ fn add_components(
     limit: Limit,
     key: &str,
     sim_path: &Path,
-) -> anyhow::Result<Vec<CorrugationReport>> {
+) -> Result<Vec<CorrugationReport>, Error> {
     let mut out = Vec::with_capacity(components.len());
     for (i, c) in components.iter().enumerate() {
         let amplitude_m = match c.size {

@@ -6,7 +6,8 @@
 //! the table and the key. The schema is documented in `SCHEMA_HELP` (shown by
 //! `railrough simulate --help`) and in examples/README.md.
 
-use anyhow::anyhow;
+use crate::error::Error;
+use crate::simulate::anyhow;
 use railrough_dynamics::{Contact, Model, SimSettings, SpeedProfile, TrackSimSettings};
 use railrough_io::{
     check_keys, optional_number, optional_string, parse_model_from_table, read_toml_table,
@@ -20,7 +21,7 @@ use std::fmt::Display;
 use std::path::{Path, PathBuf};
 
 /// Tables of a simulation file besides `[vehicle]` and `[track]`.
-const EXTRA_TABLES: &[&str] = &["run", "roughness", "contact", "simulator"];
+pub const EXTRA_TABLES: &[&str] = &["run", "roughness", "contact", "simulator"];
 
 const RUN_KEYS: &[&str] = &[
     "speed",
@@ -179,24 +180,24 @@ pub struct WheelConfig {
 }
 
 /// An error about one key of the simulation file, in the same shape as the model file's.
-fn key_error(path: &Path, table: &str, key: &str, message: impl Display) -> anyhow::Error {
+fn key_error(path: &Path, table: &str, key: &str, message: impl Display) -> Error {
     anyhow!("{}: key `{key}` in [{table}] {message}", path.display())
 }
 
 /// Attaches the simulation file's path to an [`IoError`].
-fn at(path: &Path) -> impl Fn(IoError) -> anyhow::Error + '_ {
-    move |e| anyhow::Error::from(e.with_path(path))
+fn at(path: &Path) -> impl Fn(IoError) -> Error + '_ {
+    move |e| Error::from(e.with_path(path))
 }
 
 /// Reads and validates a simulation file.
-pub fn load(path: &Path) -> anyhow::Result<SimConfig> {
+pub fn load(path: &Path) -> Result<SimConfig, Error> {
     let table = read_toml_table(path)?;
     parse(&table, path)
 }
 
 /// Validates an already parsed simulation file; `path` names it in messages and anchors
 /// relative profile paths.
-pub fn parse(table: &toml::Table, path: &Path) -> anyhow::Result<SimConfig> {
+pub fn parse(table: &toml::Table, path: &Path) -> Result<SimConfig, Error> {
     let model = parse_model_from_table(table, EXTRA_TABLES).map_err(at(path))?;
     let empty = toml::Table::new();
     // parse_model_from_table has checked that each of these, when present, is a table.
@@ -245,7 +246,7 @@ pub fn parse(table: &toml::Table, path: &Path) -> anyhow::Result<SimConfig> {
     })
 }
 
-fn parse_run(t: &toml::Table, path: &Path) -> anyhow::Result<RunConfig> {
+fn parse_run(t: &toml::Table, path: &Path) -> Result<RunConfig, Error> {
     check_keys(t, "run", RUN_KEYS).map_err(at(path))?;
     let length_m = required_positive(t, "run", "length").map_err(at(path))?;
     let sample_rate_hz = required_positive(t, "run", "sample_rate").map_err(at(path))?;
@@ -283,7 +284,7 @@ fn parse_speed_table(
     t: &toml::Table,
     value: &toml::Value,
     path: &Path,
-) -> anyhow::Result<SpeedProfile> {
+) -> Result<SpeedProfile, Error> {
     let err = |message: String| key_error(path, "run", "speed_table", message);
     let axis = optional_string(t, "run", "speed_table_axis")
         .map_err(at(path))?
@@ -368,7 +369,7 @@ fn optional_finite(
     table: &str,
     key: &str,
     path: &Path,
-) -> anyhow::Result<Option<f64>> {
+) -> Result<Option<f64>, Error> {
     match optional_number(t, table, key).map_err(at(path))? {
         Some(x) if !x.is_finite() => Err(key_error(
             path,
@@ -385,7 +386,7 @@ fn optional_bool(
     table: &str,
     key: &str,
     path: &Path,
-) -> anyhow::Result<Option<bool>> {
+) -> Result<Option<bool>, Error> {
     match t.get(key) {
         None => Ok(None),
         Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
@@ -398,7 +399,7 @@ fn optional_bool(
     }
 }
 
-fn optional_seed(t: &toml::Table, key: &str, path: &Path) -> anyhow::Result<Option<u64>> {
+fn optional_seed(t: &toml::Table, key: &str, path: &Path) -> Result<Option<u64>, Error> {
     match t.get(key) {
         None => Ok(None),
         Some(toml::Value::Integer(n)) if *n >= 0 => Ok(Some(*n as u64)),
@@ -424,7 +425,7 @@ fn optional_choice(
     key: &str,
     allowed: &'static [&'static str],
     path: &Path,
-) -> anyhow::Result<Option<&'static str>> {
+) -> Result<Option<&'static str>, Error> {
     match optional_string(t, table, key).map_err(at(path))? {
         None => Ok(None),
         Some(s) => allowed
@@ -462,7 +463,7 @@ fn resolve(path: &Path, file: &str) -> PathBuf {
 }
 
 /// Fails if any of `keys` is present, because `reason` makes it meaningless.
-fn forbid(t: &toml::Table, keys: &[&str], reason: &str, path: &Path) -> anyhow::Result<()> {
+fn forbid(t: &toml::Table, keys: &[&str], reason: &str, path: &Path) -> Result<(), Error> {
     match keys.iter().find(|k| t.contains_key(**k)) {
         Some(key) => Err(key_error(
             path,
@@ -497,7 +498,7 @@ fn wheel_target(name: &'static str) -> Option<NamedSpectrum> {
     })
 }
 
-fn parse_roughness(t: &toml::Table, path: &Path) -> anyhow::Result<(RailConfig, WheelConfig)> {
+fn parse_roughness(t: &toml::Table, path: &Path) -> Result<(RailConfig, WheelConfig), Error> {
     check_keys(t, "roughness", ROUGHNESS_KEYS).map_err(at(path))?;
 
     // `seed` is checked at the end: it also sets the wheel's default seed.
@@ -605,7 +606,7 @@ fn parse_roughness(t: &toml::Table, path: &Path) -> anyhow::Result<(RailConfig, 
     ))
 }
 
-fn parse_corrugation(t: &toml::Table, key: &str, path: &Path) -> anyhow::Result<Vec<Corrugation>> {
+fn parse_corrugation(t: &toml::Table, key: &str, path: &Path) -> Result<Vec<Corrugation>, Error> {
     let Some(value) = t.get(key) else {
         return Ok(Vec::new());
     };
@@ -687,7 +688,7 @@ fn parse_contact(
     t: &toml::Table,
     static_wheel_load_n: f64,
     path: &Path,
-) -> anyhow::Result<(Contact, Option<f64>)> {
+) -> Result<(Contact, Option<f64>), Error> {
     check_keys(t, "contact", CONTACT_KEYS).map_err(at(path))?;
     let model =
         optional_choice(t, "contact", "model", &["linear", "hertz"], path)?.unwrap_or("linear");
@@ -735,7 +736,7 @@ fn parse_contact(
     }
 }
 
-fn parse_simulator(t: &toml::Table, path: &Path) -> anyhow::Result<SimSettings> {
+fn parse_simulator(t: &toml::Table, path: &Path) -> Result<SimSettings, Error> {
     let keys: Vec<&str> = SIMULATOR_KEYS.iter().map(|(k, _)| *k).collect();
     check_keys(t, "simulator", &keys).map_err(at(path))?;
     let mut s = SimSettings::default();
@@ -808,7 +809,7 @@ fn parse_track_simulator(
     t: &toml::Table,
     model_name: &str,
     path: &Path,
-) -> anyhow::Result<TrackSimSettings> {
+) -> Result<TrackSimSettings, Error> {
     let keys: Vec<&str> = TRACK_SIMULATOR_KEYS.iter().map(|(k, _)| *k).collect();
     if let Some(&(key, _)) = SIMULATOR_KEYS
         .iter()
@@ -897,7 +898,7 @@ mod tests {
         [track]\ncontact_stiffness = 1.35e9\nrail_mass = 56.0\nrail_bending_stiffness = 4.86e6\n\
         foundation_stiffness = 77e6\nfoundation_damping = 32.8e3\n";
 
-    fn parse_text(extra: &str) -> anyhow::Result<SimConfig> {
+    fn parse_text(extra: &str) -> Result<SimConfig, Error> {
         let text = format!("{MODEL}{extra}");
         let table: toml::Table = text.parse().expect("valid TOML");
         parse(&table, Path::new("dir/sim.toml"))
@@ -998,7 +999,7 @@ mod tests {
         pad_damping = 3e4\nsleeper_mass = 140\nballast_stiffness = 6e7\n\
         ballast_damping = 5e4\n[run]\nspeed = 20\nlength = 10\nsample_rate = 25600\n";
 
-    fn parse_discrete(extra: &str) -> anyhow::Result<SimConfig> {
+    fn parse_discrete(extra: &str) -> Result<SimConfig, Error> {
         let table: toml::Table = format!("{DISCRETE}{extra}").parse().expect("valid TOML");
         parse(&table, Path::new("dir/sim.toml"))
     }
