@@ -15,15 +15,7 @@
 //! cargo run --release -p railrough-cli --example discrete_track_errors -- OUT_DIR
 //! ```
 
-#[allow(dead_code)]
-#[path = "../src/plot.rs"]
-mod plot;
-
-// plot.rs writes its figures atomically through the binary's output module.
-#[allow(dead_code)]
-#[path = "../src/output.rs"]
-mod output;
-
+use railrough::plot;
 use railrough_derive::{
     derive_recording, profile_spectrum, BandLevel, DeriveSettings, Samples, TrackSource,
 };

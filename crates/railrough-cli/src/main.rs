@@ -9,8 +9,7 @@
 //! module in `src/commands/mod.rs`, and add one variant and one match arm to [`Commands`].
 
 mod commands;
-mod output;
-mod plot;
+mod stdout;
 
 use clap::{Parser, Subcommand};
 use commands::Context;
@@ -98,7 +97,7 @@ fn main() -> ExitCode {
     // Failing to install the handler leaves the default behaviour, which is still safe for
     // the outputs (temporaries then stay behind under their hidden names).
     let _ = ctrlc::set_handler(|| {
-        output::remove_temporaries();
+        railrough::output::remove_temporaries();
         std::process::exit(130);
     });
     let cli = match Cli::try_parse() {
@@ -109,7 +108,7 @@ fn main() -> ExitCode {
     match cli.command.run(&ctx) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            if output::is_stdout_closed(&e) {
+            if stdout::is_stdout_closed(&e) {
                 // The reader of standard output went away (`railrough model ... | head`):
                 // not an error of ours. A broken pipe on a file output is an error.
                 return ExitCode::SUCCESS;

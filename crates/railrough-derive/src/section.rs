@@ -1065,16 +1065,42 @@ pub fn derive_recording(
     let (sections, skipped) =
         run_sections(samples, bad, plan, 0.0, progress, |d, span, data, bad| {
             let (model, source) = track.model_for(span.start_m, span.end_m);
-            match d.derive_section(span, data, bad, &model, source, settings) {
-                SectionOutcome::Derived(s) => Ok(*s),
-                SectionOutcome::Skipped(s) => Err(s),
-            }
+            d.derive_section(span, data, bad, &model, source, settings)
+                .into_result(span, settings)
         })?;
     Ok(Derivation {
         settings: *settings,
         sections,
         skipped,
     })
+}
+
+impl SectionOutcome {
+    /// The section as every driver (whole recording or streamed) reports it: skipped when
+    /// a level is not finite (never reported as a result), and without its narrowband PSD
+    /// unless `settings.keep_narrowband`.
+    pub fn into_result(
+        self,
+        span: &SectionSpan,
+        settings: &DeriveSettings,
+    ) -> Result<SectionResult, SkippedSection> {
+        let mut s = match self {
+            SectionOutcome::Derived(s) => s,
+            SectionOutcome::Skipped(s) => return Err(s),
+        };
+        if let Some(b) = s.bands.iter().find(|b| !b.level_db.is_finite()) {
+            return Err(span.skipped(format!(
+                "the spectrum is not finite ({} dB in the {} m band): check the acceleration \
+                 values and the model",
+                b.level_db, b.wavelength_m
+            )));
+        }
+        if !settings.keep_narrowband {
+            s.narrowband.wavelength_m = Vec::new();
+            s.narrowband.psd = Vec::new();
+        }
+        Ok(*s)
+    }
 }
 
 /// The checks every recording-level driver makes before planning.
@@ -1191,20 +1217,43 @@ pub fn profile_spectrum(
     Ok((acc, levels))
 }
 
-/// Largest absolute difference between two band-level lists over the bands they share, dB.
-pub fn max_band_error_db(a: &[BandLevel], b: &[BandLevel]) -> f64 {
+/// Largest absolute difference between two band-level lists over the bands they share, dB;
+/// `None` when they share no band (there is nothing to compare, which is not agreement).
+pub fn max_band_error_db(a: &[BandLevel], b: &[BandLevel]) -> Option<f64> {
     a.iter()
         .filter_map(|x| {
             b.iter()
                 .find(|y| (y.wavelength_m / x.wavelength_m - 1.0).abs() < 1e-6)
                 .map(|y| (x.level_db - y.level_db).abs())
         })
-        .fold(0.0, f64::max)
+        .reduce(f64::max)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn band_errors_need_a_shared_band() {
+        let band = |wavelength_m: f64, level_db: f64| BandLevel {
+            wavelength_m,
+            level_db,
+            limit_db: None,
+            exceedance_db: None,
+        };
+        // No band in common: nothing was compared, which must not read as 0 dB.
+        assert_eq!(
+            max_band_error_db(&[band(0.04, 1.0)], &[band(0.05, 9.0)]),
+            None
+        );
+        assert_eq!(max_band_error_db(&[], &[band(0.05, 9.0)]), None);
+        let e = max_band_error_db(
+            &[band(0.04, 1.0), band(0.05, 2.0)],
+            &[band(0.05, 9.5), band(0.0315, 0.0)],
+        );
+        // Only the 50 mm band is shared: |2 - 9.5| = 7.5 dB (exact in binary).
+        assert_eq!(e.map(f64::to_bits), Some(7.5f64.to_bits()));
+    }
 
     fn stretch(start_m: f64, end_m: f64, k_f: f64, trustworthy: bool) -> TrackParams {
         TrackParams {

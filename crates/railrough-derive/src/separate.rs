@@ -1108,6 +1108,20 @@ pub fn plan_separation(
     })
 }
 
+/// The section without its narrowband PSDs unless `settings.keep_narrowband`: memory that
+/// does not grow with the recording, as a long run keeps only the band levels of each
+/// section (about 100 kB of narrowband PSDs less). Both drivers (whole recording and
+/// streamed) apply it.
+fn trim_narrowband(mut s: SeparatedSection, settings: &DeriveSettings) -> SeparatedSection {
+    if !settings.keep_narrowband {
+        s.narrowband = SeparatedNarrowband {
+            dk_cpm: s.narrowband.dk_cpm,
+            ..SeparatedNarrowband::default()
+        };
+    }
+    s
+}
+
 /// Separates consecutive sections of an in-memory recording (in parallel);
 /// `progress(done, total)` is called after each section.
 ///
@@ -1137,7 +1151,10 @@ pub fn separate_recording(
         plan,
         SEPARATION_MARGIN_M,
         progress,
-        |d, span, data, bad| separate_section(d, span, data, bad, model, settings, sep),
+        |d, span, data, bad| {
+            separate_section(d, span, data, bad, model, settings, sep)
+                .map(|s| trim_narrowband(s, settings))
+        },
     )?;
     Ok(Separation {
         settings: *settings,
@@ -1213,22 +1230,8 @@ pub fn separate_stream(
         POSITION_SLACK * settings.segment_length_m,
         sample_rate_hz,
         Box::new(move |d, span, data, bad| {
-            let mut s = separate_section(d, span, data, bad, &model, &settings, &sep)?;
-            if !settings.keep_narrowband {
-                // Memory that does not grow with the recording: a long run keeps only the
-                // band levels of each section (about 100 kB of narrowband PSDs less).
-                let nb = &mut s.narrowband;
-                for v in [
-                    &mut nb.wavelength_m,
-                    &mut nb.rail,
-                    &mut nb.wheel,
-                    &mut nb.combined,
-                    &mut nb.rail_psd_subtraction,
-                ] {
-                    *v = Vec::new();
-                }
-            }
-            Ok(s)
+            separate_section(d, span, data, bad, &model, &settings, &sep)
+                .map(|s| trim_narrowband(s, &settings))
         }),
         Box::new(move |first, covered| plan_separation(first, covered, start_m, &sep, &settings)),
     ))

@@ -1,5 +1,5 @@
 //! Streaming: sections are processed as the recording arrives, so memory stays bounded by a
-//! few sections whatever the recording's length (issue 9).
+//! few sections whatever the recording's length.
 //!
 //! [`SectionStream`] is the general machine: feed consecutive chunks with
 //! [`SectionStream::push`]; each call runs the section job on every section whose samples
@@ -15,8 +15,7 @@ use crate::plan::{
     check_section_count, plan_sections, DeriveSettings, SectionPlan, SectionSpan, SkippedSection,
 };
 use crate::section::{
-    relative_bad, BadRange, Derivation, Deriver, Samples, SectionOutcome, SectionResult,
-    TrackSource,
+    relative_bad, BadRange, Derivation, Deriver, Samples, SectionResult, TrackSource,
 };
 
 /// The work done on one section: its span, its samples (widened by the stream's margin),
@@ -455,24 +454,8 @@ impl StreamDeriver {
         settings.validate()?;
         let job: SectionJob<'static, SectionResult> = Box::new(move |d, span, data, bad| {
             let (model, source) = track.model_for(span.start_m, span.end_m);
-            match d.derive_section(span, data, bad, &model, source, &settings) {
-                SectionOutcome::Derived(mut s) => {
-                    // A level that is not finite is never reported as a result.
-                    if let Some(b) = s.bands.iter().find(|b| !b.level_db.is_finite()) {
-                        return Err(span.skipped(format!(
-                            "the spectrum is not finite ({} dB in the {} m band): check the \
-                             acceleration values and the model",
-                            b.level_db, b.wavelength_m
-                        )));
-                    }
-                    if !settings.keep_narrowband {
-                        s.narrowband.wavelength_m = Vec::new();
-                        s.narrowband.psd = Vec::new();
-                    }
-                    Ok(*s)
-                }
-                SectionOutcome::Skipped(s) => Err(s),
-            }
+            d.derive_section(span, data, bad, &model, source, &settings)
+                .into_result(span, &settings)
         });
         let planner: SectionPlanner<'static> =
             Box::new(move |first, covered| plan_sections(first, covered, start_m, &settings));

@@ -1,4 +1,4 @@
-//! Issue 5: roughness derived from simulated recordings for several vehicle/track sets, at
+//! Roughness derived from simulated recordings for several vehicle/track sets, at
 //! constant and at variable speed, against the actual roughness taken over the same
 //! segments; and "nothing lost" on a recording of whole sections plus a remainder.
 //!
@@ -26,7 +26,7 @@ const SEED_RAMP: u64 = 0x5E_0004;
 const SEED_SECTIONS: u64 = 0x5E_0005;
 const SEED_BRAKE: u64 = 0x5E_0006;
 
-/// Issue 5's acceptance tolerance: every band within 1 dB of the actual roughness with the
+/// The acceptance tolerance: every band within 1 dB of the actual roughness with the
 /// exact parameters. Derived and actual spectra come from the same roughness over the same
 /// segments, so what is left is mostly the procedure's own leakage error: Eq. (1) divides a
 /// Hann periodogram line by |H|^2 at that line, while the line also holds its neighbours'
@@ -145,7 +145,7 @@ fn section_error_db(d: &Derivation, i: usize, rail: &Profile, name: &str) -> f64
             b.level_db - a.level_db
         );
     }
-    let err = max_band_error_db(&sec.bands, &actual);
+    let err = max_band_error_db(&sec.bands, &actual).expect("the lists share bands");
     eprintln!("{name}: max band error {err:.3} dB");
     err
 }

@@ -1,4 +1,4 @@
-//! Round trip: roughness -> simulated ABA -> derived roughness (issues 4 and 5).
+//! Round trip: roughness -> simulated ABA -> derived roughness.
 
 mod common;
 
@@ -42,7 +42,7 @@ fn derive_one(model: &Model, speed: SpeedProfile, v_mean: f64, seed: u64) -> (Se
             d.level_db - a.level_db
         );
     }
-    let err = max_band_error_db(&sec.bands, &actual);
+    let err = max_band_error_db(&sec.bands, &actual).expect("the lists share bands");
     (sec, err)
 }
 
@@ -52,7 +52,7 @@ fn iso_limit_roughness_at_20_mps_table1_is_recovered_within_1_db() {
     // 1 m down to 4 mm at 20 m/s and 25.6 kHz (INTERFACE.md).
     assert!((sec.bands[0].wavelength_m - 1.0).abs() < 1e-9);
     assert!((sec.bands.last().unwrap().wavelength_m - 0.004).abs() < 1e-9);
-    // Issue 4: every band within 1 dB with the exact parameters.
+    // The acceptance tolerance: every band within 1 dB with the exact parameters.
     assert!(err < 1.0, "max band error {err:.2} dB");
 }
 

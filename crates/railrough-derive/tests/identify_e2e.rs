@@ -1,4 +1,4 @@
-//! Track identification end to end (issue 6): ISO 3095 limit roughness -> moving-element
+//! Track identification end to end: ISO 3095 limit roughness -> moving-element
 //! simulation -> 30 x 8 m Welch ABA spectrum -> identified k'_f and c'_f, for three
 //! vehicle/track sets, and the paper's Table 2 case of a 20 % too heavy wheel.
 //!
@@ -178,7 +178,7 @@ fn table1_iso_limit_within_five_percent_stiffness_and_25_percent_damping() {
     let (e, all) = errors("table1", &truth, table1_runs(), 1.0);
     // Measured (seeds 1-5): stiffness -0.7, +0.3, +0.2, +0.5, +1.3 %; damping +6.1, -5.2,
     // -1.8, -1.4, +12.7 % (over seeds 1-16: stiffness within 3.8 %, sd 1.8 %; damping within
-    // 14 %, sd 6.3 %). The paper: -0.7 % and +15 %. The issue's criteria, per seed: 5 % and
+    // 14 %, sd 6.3 %). The paper: -0.7 % and +15 %. The acceptance criteria, per seed: 5 % and
     // 25 %.
     assert!(
         max_abs(&e.stiffness) < 0.05,
@@ -241,7 +241,7 @@ fn long_wave_errors(derived: &[BandLevel], rail: &Profile) -> (f64, f64) {
     assert_eq!(bands.len(), 8, "1 m to 0.2 m is eight bands");
     let (_, actual) =
         profile_spectrum(&rail.values_m, rail.dx_m, START_M, &settings, &bands).unwrap();
-    let worst = max_band_error_db(&long, &actual);
+    let worst = max_band_error_db(&long, &actual).expect("the lists share bands");
     let ss: f64 = long
         .iter()
         .zip(&actual)
@@ -286,7 +286,7 @@ fn wrong_wheel_mass_is_compensated_by_the_identified_foundation() {
         // Measured (Eq. (1) with |H|^2 averaged under the Hann kernel, derive's default):
         // identified worst 1.01-1.40 dB (rms 0.47-0.72 dB), true 3.01-3.23 dB (rms
         // 1.68-1.79 dB); with |H|^2 taken at each line it was 0.87-1.15 dB against
-        // 3.21-3.44 dB. The issue asks for closer; require the identified foundation to cut
+        // 3.21-3.44 dB. Closer is wanted; require the identified foundation to cut
         // both errors by 30 % at least.
         assert!(
             worst_id < 0.7 * worst_true && rms_id < 0.7 * rms_true,

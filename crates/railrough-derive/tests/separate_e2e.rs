@@ -1,4 +1,4 @@
-//! Wheel/rail separation end to end (issue 7, paper Section 5): a simulated rail (ISO
+//! Wheel/rail separation end to end (paper Section 5): a simulated rail (ISO
 //! 3095:2013 limit roughness plus 40 mm and 200 mm sinusoidal corrugation, each 6 dB above
 //! the limit in its band) under a wheel (CNOSSOS-EU cast-iron shape + 8 dB, a labelled proxy
 //! for the paper's X2 wheel, domain.md 3.2; it exceeds this rail by up to 23 dB, in the
@@ -227,11 +227,12 @@ fn rail_within_1_db_wheel_within_5_db_psd_subtraction_within_1_5_db() {
     eprintln!("wheel exceeds rail by up to {excess:.1} dB");
     assert!((18.0..25.0).contains(&excess), "{excess}");
 
-    let rail = max_band_error_db(&r.rail.bands, &a.rail);
-    let wheel = max_band_error_db(&r.wheel.bands, &a.wheel);
-    let psd = max_band_error_db(&r.rail_psd_subtraction.bands, &a.rail);
+    let rail = max_band_error_db(&r.rail.bands, &a.rail).expect("the lists share bands");
+    let wheel = max_band_error_db(&r.wheel.bands, &a.wheel).expect("the lists share bands");
+    let psd =
+        max_band_error_db(&r.rail_psd_subtraction.bands, &a.rail).expect("the lists share bands");
     eprintln!("max errors: rail {rail:.2} dB, wheel {wheel:.2} dB, PSD subtraction {psd:.2} dB");
-    // The judged tolerances (issue 7, after the paper's Section 5.1); measured here 0.32,
+    // The acceptance tolerances (after the paper's Section 5.1); measured here 0.32,
     // 3.25 and 1.33 dB. Over rail seeds 7-14 (wheel seed + 1000), with D = 1.1 and 1.102 m
     // (16 cases), the rail reached 0.31-1.00 dB, mostly in the 1 m band, where the plain
     // derivation of the rail alone (no wheel, no separation) already reads +0.28 to +0.77 dB
@@ -267,7 +268,7 @@ fn separation_itself_adds_little_and_a_corrugated_rail_is_not_taken_for_a_wheel(
     // spectrum of a wheel-less recording): what the rail estimate should be.
     let plain = case(D_NOMINAL, None, false);
     let r0 = separate(&plain, &settings());
-    let own = max_band_error_db(&r.rail.bands, &r0.combined.bands);
+    let own = max_band_error_db(&r.rail.bands, &r0.combined.bands).expect("the lists share bands");
     eprintln!("separated rail vs the plain derivation of the rail alone: {own:.2} dB");
     // Measured 0.44 dB (0.19-0.44 dB over the 16 cases of the first test). The leak that
     // the comb takes from the rail is a random share with expectation 1/N: the correction
@@ -287,7 +288,7 @@ fn separation_itself_adds_little_and_a_corrugated_rail_is_not_taken_for_a_wheel(
     // Measured 0.28 dB; the estimate needs 3 dB.
     assert!(pm < 1.5, "{pm}");
     let a0 = actual(&plain, &r0.rail.bands);
-    let err = max_band_error_db(&r0.rail.bands, &a0.rail);
+    let err = max_band_error_db(&r0.rail.bands, &a0.rail).expect("the lists share bands");
     // The plain derivation's own error (see the first test).
     assert!(err < 1.0, "{err}");
 }
@@ -302,12 +303,12 @@ fn worn_wheel_2_mm_off_nominal_circumference_is_estimated() {
     table(&r, &a);
     let err_mm = (r.circumference.used_m - PI * d_true) * 1e3;
     eprintln!("circumference error {err_mm:.5} mm");
-    // Issue 7 asks for 0.2 mm; the rail needs far better (with C off by 0.05 mm the 4 mm
+    // The acceptance criterion is 0.2 mm; the rail needs far better (with C off by 0.05 mm the 4 mm
     // band's wheel residue is within a few dB of the rail), and the estimate gives it:
     // measured 0.00005 mm (at most 0.00017 mm over seeds 7-14). 0.005 mm is 30 times that.
     assert!(r.circumference.used_estimate);
     assert!(err_mm.abs() < 0.005, "{err_mm} mm");
-    let rail = max_band_error_db(&r.rail.bands, &a.rail);
+    let rail = max_band_error_db(&r.rail.bands, &a.rail).expect("the lists share bands");
     eprintln!("rail max error {rail:.2} dB");
     // Judged tolerance; measured 0.34 dB (at 1 m, as for the exact wheel).
     assert!(rail < 1.0, "{rail:.2} dB");
@@ -319,7 +320,7 @@ fn worn_wheel_2_mm_off_nominal_circumference_is_estimated() {
         ..settings()
     };
     let r_nom = separate(&c, &fixed);
-    let rail_nom = max_band_error_db(&r_nom.rail.bands, &a.rail);
+    let rail_nom = max_band_error_db(&r_nom.rail.bands, &a.rail).expect("the lists share bands");
     eprintln!("rail max error with the nominal circumference {rail_nom:.2} dB");
     assert!(rail_nom > 5.0, "{rail_nom:.2} dB");
 }

@@ -48,7 +48,7 @@ fn band_step_term_removes_the_bias_of_band_level_roughness() {
 #[test]
 fn band_step_term_leaves_a_smooth_power_law_alone() {
     // A power law lies in the model with the step coefficient 0: the fit is exact (0.1 %, the
-    // issue's criterion; measured 4e-14) and the step coefficient vanishes (1e-8 nepers,
+    // the acceptance criterion; measured 4e-14) and the step coefficient vanishes (1e-8 nepers,
     // rounding in a converged fit).
     for (name, truth) in all_sets() {
         let id = identify(

@@ -100,7 +100,7 @@ fn ballast_within_ten_percent_under_welch_scatter_and_the_error_bar_holds() {
             let noisy = with_chi_square_noise(&clean, 20_261_217 + i);
             let id = identify(&start, &noisy, &IdentifySettings::default()).unwrap();
             let e = id.foundation_stiffness / k - 1.0;
-            // Issue criterion for the ballast: within 10 %.
+            // The acceptance criterion for the ballast: within 10 %.
             assert!(
                 e.abs() < 0.10,
                 "{kind:?} seed {i}: {e:+.4} {:?}",

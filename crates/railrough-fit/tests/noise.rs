@@ -64,7 +64,7 @@ fn rms(v: &[f64]) -> f64 {
 fn table1_and_slab_stiffness_within_five_percent() {
     // Measured over 50 seeds (default settings): Table 1 stiffness rms 1.2 % (worst 3.8 %),
     // damping rms 6.9 % (worst 18 %); slab stiffness rms 0.7 % (worst 1.6 %), damping rms
-    // 5.6 % (worst 16 %). The criteria are 5 % in stiffness and 25 % in damping per
+    // 5.6 % (worst 16 %). The acceptance criteria are 5 % in stiffness and 25 % in damping per
     // seed.
     for (name, truth) in [("table1", table1()), ("stiff_slab", stiff_slab())] {
         let e = run(&truth, SEEDS, true);

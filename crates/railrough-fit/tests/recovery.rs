@@ -1,4 +1,4 @@
-//! Exact recovery of k'_f and c'_f from noise-free analytic spectra (issue 6: within 0.1 %).
+//! Exact recovery of k'_f and c'_f from noise-free analytic spectra (within 0.1 %).
 
 mod common;
 
@@ -37,7 +37,7 @@ fn recovers_foundation_from_noise_free_spectra_of_three_tracks() {
             let ec = rel(id.foundation_damping, truth.track.c_f);
             // The spectrum lies exactly in the model class (|H|^2 times a power law, which
             // the order-1 roughness term represents), so only convergence limits the error;
-            // 0.1 % is the issue's criterion and the fit reaches 1e-14.
+            // 0.1 % is the acceptance criterion and the fit reaches 1e-14.
             assert!(
                 ek.abs() < 1e-3 && ec.abs() < 1e-3,
                 "{name} from ({a}, {b}): stiffness error {ek:e}, damping error {ec:e}"

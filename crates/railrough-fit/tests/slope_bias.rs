@@ -33,7 +33,7 @@ fn plain_scale_is_biased_on_sloped_roughness_and_order_one_is_not() {
         );
         for (order, &(ek, ec)) in errors.iter().enumerate().skip(1) {
             // A power-law roughness is inside the model class from order 1 up: exact to the
-            // issue's 0.1 %.
+            // acceptance criterion of 0.1 %.
             assert!(
                 ek.abs() < 1e-3 && ec.abs() < 1e-3,
                 "{name} order {order}: stiffness {ek:+e}, damping {ec:+e}"

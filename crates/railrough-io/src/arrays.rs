@@ -207,7 +207,10 @@ mod tests {
             .unwrap()
             .read_to_end()
             .unwrap();
-        assert_eq!(from_arrays.sample_rate_hz.to_bits(), from_csv.sample_rate_hz.to_bits());
+        assert_eq!(
+            from_arrays.sample_rate_hz.to_bits(),
+            from_csv.sample_rate_hz.to_bits()
+        );
         assert_eq!(from_arrays.faults, from_csv.faults);
         assert!(from_csv.faults.len() >= 2, "{:?}", from_csv.faults);
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -249,7 +252,10 @@ mod tests {
         )
         .err()
         .unwrap();
-        assert!(e.to_string().contains("accel_mps2: 100, position_m: 99"), "{e}");
+        assert!(
+            e.to_string().contains("accel_mps2: 100, position_m: 99"),
+            "{e}"
+        );
         let mut x: Vec<f64> = (0..100).map(f64::from).collect();
         x[7] = f64::NAN;
         let e = RecordingReader::from_arrays(

@@ -195,7 +195,7 @@ pub enum IoError {
     DuplicateColumn { origin: Origin, column: String },
 
     /// A recording with neither `position_m` nor `speed_mps` and no constant speed given.
-    #[error("{origin}the recording has neither a `position_m` nor a `speed_mps` column (found: {}); pass --speed <m/s> to give a constant speed", quote_list(.found))]
+    #[error("{origin}the recording has neither a `position_m` nor a `speed_mps` column (found: {}); give a constant speed (the `speed` option, m/s)", quote_list(.found))]
     NoPositionOrSpeed { origin: Origin, found: Vec<String> },
 
     /// A reading option outside its allowed range.
@@ -319,9 +319,7 @@ pub enum IoError {
 
     /// The columns of a recording held in memory have different lengths.
     #[error("the recording's columns have different lengths ({}); every column needs one value per sample", lengths.iter().map(|(c, n)| format!("{c}: {n}")).collect::<Vec<_>>().join(", "))]
-    ColumnLengths {
-        lengths: Vec<(&'static str, usize)>,
-    },
+    ColumnLengths { lengths: Vec<(&'static str, usize)> },
 
     /// Columns handed to a writer have different lengths.
     #[error("cannot write {what}: the columns have different lengths ({lengths:?})")]

@@ -83,7 +83,7 @@ impl ReadOptions {
         if let Some(v) = self.constant_speed {
             if !(v.is_finite() && v > 0.0) {
                 return Err(IoError::InvalidOption {
-                    option: "--speed",
+                    option: "speed",
                     value: v,
                     allowed: "> 0 m/s and finite",
                 });

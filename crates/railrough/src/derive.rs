@@ -243,12 +243,10 @@ pub(crate) fn derive_input(
     events: &mut dyn FnMut(Event<'_>),
 ) -> Result<DeriveReport, Error> {
     options.validate()?;
-    model
-        .validate()
-        .map_err(|cause| Error::Dynamics {
-            context: Message::text("the model"),
-            cause,
-        })?;
+    model.validate().map_err(|cause| Error::Dynamics {
+        context: Message::text("the model"),
+        cause,
+    })?;
     let (track, track_file) = match &options.track {
         Some(p) => {
             let stretches = read_track_file(p, model)?;
@@ -289,14 +287,10 @@ pub(crate) fn derive_input(
         ..DeriveSettings::default()
     };
     let opts = read_options(options.speed);
-    let (mut d, faults, stats) = derive_streaming(
-        input,
-        &opts,
-        settings,
-        track,
-        options.start,
-        &mut |p| events(Event::Progress(p)),
-    )?;
+    let (mut d, faults, stats) =
+        derive_streaming(input, &opts, settings, track, options.start, &mut |p| {
+            events(Event::Progress(p))
+        })?;
     events(Event::Read {
         stats: &stats,
         faults: faults.len(),
@@ -323,11 +317,13 @@ pub(crate) fn derive_input(
             .any(|b| b.wheel_db.iter().any(Option::is_some));
         if !matched {
             return Err(Error::invalid(
-                Message::text("cannot use ").option("wheel_spectrum").and(format!(
-                    ": none of its {} band(s) matches a derived band (nominal wavelengths \
+                Message::text("cannot use ")
+                    .option("wheel_spectrum")
+                    .and(format!(
+                        ": none of its {} band(s) matches a derived band (nominal wavelengths \
                      differ), so nothing would be subtracted",
-                    w.bands.len()
-                )),
+                        w.bands.len()
+                    )),
             ));
         }
     }
@@ -369,7 +365,11 @@ pub(crate) fn derive_input(
     })
 }
 
-fn section_report(s: &SectionResult, wheel: Option<&WheelBands>, narrowband: bool) -> DeriveSection {
+fn section_report(
+    s: &SectionResult,
+    wheel: Option<&WheelBands>,
+    narrowband: bool,
+) -> DeriveSection {
     let bands = s
         .bands
         .iter()

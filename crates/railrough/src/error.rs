@@ -44,7 +44,9 @@ impl Message {
 
     /// Whether the message holds nothing.
     pub fn is_empty(&self) -> bool {
-        self.0.iter().all(|p| matches!(p, Piece::Text(t) if t.is_empty()))
+        self.0
+            .iter()
+            .all(|p| matches!(p, Piece::Text(t) if t.is_empty()))
     }
 
     /// The message with option names as command-line flags (`--segment-length`).
@@ -120,9 +122,9 @@ pub enum Error {
         /// What is wrong and what is allowed.
         message: Message,
     },
-    /// The operating system could not read a file.
-    Read {
-        /// What was being read.
+    /// The operating system could not read or write a file.
+    System {
+        /// What was being read or written.
         context: Message,
         /// The operating system's error.
         cause: std::io::Error,
@@ -156,13 +158,10 @@ impl Error {
                 first_m,
                 end_m,
             } => Error::Invalid {
-                message: Message(context.0)
-                    .and(": ")
-                    .option("start")
-                    .and(format!(
-                        " {start_m} m lies beyond the recording, which covers \
+                message: Message(context.0).and(": ").option("start").and(format!(
+                    " {start_m} m lies beyond the recording, which covers \
                          {first_m:.2}-{end_m:.2} m of track"
-                    )),
+                )),
             },
             cause => Error::Derive { context, cause },
         }
@@ -191,7 +190,7 @@ impl Error {
                 context: front(context),
                 cause,
             },
-            Error::Read { context, cause } => Error::Read {
+            Error::System { context, cause } => Error::System {
                 context: front(context),
                 cause,
             },
@@ -214,14 +213,16 @@ impl Error {
     /// `ValueError`).
     pub fn is_input(&self) -> bool {
         match self {
-            Error::Io { cause, .. } => !matches!(cause, IoError::Read { .. } | IoError::Write { .. }),
+            Error::Io { cause, .. } => {
+                !matches!(cause, IoError::Read { .. } | IoError::Write { .. })
+            }
             Error::Derive { cause, .. } => !matches!(cause, DeriveError::Signal(_)),
             Error::Dynamics { cause, .. } => !matches!(
                 cause,
                 DynamicsError::NonFiniteResponse { .. } | DynamicsError::SingularMatrix { .. }
             ),
             Error::Spectra { .. } | Error::Invalid { .. } => true,
-            Error::Read { .. } | Error::Computation { .. } => false,
+            Error::System { .. } | Error::Computation { .. } => false,
         }
     }
 
@@ -247,7 +248,7 @@ impl Error {
             Error::Derive { context, cause } => with(context, cause),
             Error::Dynamics { context, cause } => with(context, cause),
             Error::Spectra { context, cause } => with(context, cause),
-            Error::Read { context, cause } => with(context, cause),
+            Error::System { context, cause } => with(context, cause),
             Error::Invalid { message } | Error::Computation { message } => pick(message),
         }
     }
@@ -260,6 +261,38 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// An input error of plain text from format arguments.
+macro_rules! anyhow {
+    ($($t:tt)*) => {
+        $crate::error::Error::invalid_text(format!($($t)*))
+    };
+}
+pub(crate) use anyhow;
+
+/// Returns an input error of plain text from format arguments.
+macro_rules! bail {
+    ($($t:tt)*) => {
+        return Err($crate::error::anyhow!($($t)*))
+    };
+}
+pub(crate) use bail;
+
+/// Puts what was being done in front of an error's message.
+pub(crate) trait Context<T> {
+    fn context(self, what: impl std::fmt::Display) -> Result<T, Error>;
+    fn with_context(self, what: impl FnOnce() -> String) -> Result<T, Error>;
+}
+
+impl<T, E: Into<Error>> Context<T> for Result<T, E> {
+    fn context(self, what: impl std::fmt::Display) -> Result<T, Error> {
+        self.map_err(|e| e.into().in_context(&what.to_string()))
+    }
+
+    fn with_context(self, what: impl FnOnce() -> String) -> Result<T, Error> {
+        self.map_err(|e| e.into().in_context(&what()))
+    }
+}
 
 /// `e` and its sources, joined by ": " (as `anyhow` prints a chain with `{:#}`).
 fn chain(e: &dyn std::error::Error) -> String {
@@ -276,6 +309,47 @@ fn chain(e: &dyn std::error::Error) -> String {
 impl From<IoError> for Error {
     fn from(cause: IoError) -> Error {
         Error::Io {
+            context: Message::default(),
+            cause,
+        }
+    }
+}
+
+impl From<DeriveError> for Error {
+    fn from(cause: DeriveError) -> Error {
+        Error::derive(Message::default(), cause)
+    }
+}
+
+impl From<railrough_dynamics::P2Error> for Error {
+    fn from(cause: railrough_dynamics::P2Error) -> Error {
+        let message = Message::text(cause.to_string());
+        match cause {
+            railrough_dynamics::P2Error::InvalidParameter { .. } => Error::Invalid { message },
+            _ => Error::Computation { message },
+        }
+    }
+}
+
+impl From<std::fmt::Error> for Error {
+    fn from(_: std::fmt::Error) -> Error {
+        Error::Computation {
+            message: Message::text("cannot format the text"),
+        }
+    }
+}
+
+impl From<serde_json::Error> for Error {
+    fn from(cause: serde_json::Error) -> Error {
+        Error::Computation {
+            message: Message::text(format!("cannot write JSON: {cause}")),
+        }
+    }
+}
+
+impl From<std::io::Error> for Error {
+    fn from(cause: std::io::Error) -> Error {
+        Error::System {
             context: Message::default(),
             cause,
         }
@@ -325,7 +399,7 @@ mod tests {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
         let e = Error::Io {
             context: Message::text("cannot use recording r.csv"),
-            cause: IoError::Read {
+            cause: IoError::System {
                 origin: railrough_io::Origin::default(),
                 source: io,
             },

@@ -19,7 +19,7 @@ fn invalid(option: &'static str, path: &Path, what: impl std::fmt::Display) -> E
 }
 
 fn read_text(option: &'static str, path: &Path) -> Result<String, Error> {
-    std::fs::read_to_string(path).map_err(|cause| Error::Read {
+    std::fs::read_to_string(path).map_err(|cause| Error::System {
         context: context(option, path),
         cause,
     })

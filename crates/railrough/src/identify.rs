@@ -235,7 +235,10 @@ pub(crate) fn identify_input(
         ..DeriveSettings::identification()
     };
     let identify_error = |cause| {
-        Error::derive(Message::text(format!("cannot identify the track in {}", input.name())), cause)
+        Error::derive(
+            Message::text(format!("cannot identify the track in {}", input.name())),
+            cause,
+        )
     };
     let opts = read_options(options.speed);
     let (st, fault_list, stats) = stream_recording(

@@ -76,8 +76,13 @@ mod files;
 mod identify;
 mod model;
 mod options;
+pub mod output;
+#[cfg(feature = "plots")]
+pub mod plot;
 mod recording;
 mod report;
+#[cfg(feature = "plots")]
+pub mod reproduce;
 mod separate;
 pub mod simulate;
 mod stream;
@@ -96,9 +101,7 @@ pub use model::{load_model, model_from_keys, model_from_toml_str};
 pub use options::{DeriveOptions, IdentifyOptions, SeparateOptions};
 pub use recording::FaultReport;
 pub use report::{position_source, RecordingSummary};
-pub use separate::{
-    SeparateReport, SeparateSection, SeparateSettingsReport, WheelOutReport,
-};
+pub use separate::{SeparateReport, SeparateSection, SeparateSettingsReport, WheelOutReport};
 pub use simulate::{
     plan_simulation, simulate_file, SimulatedRecording, SimulationPlan, SimulationReport,
 };

@@ -44,11 +44,9 @@ pub fn model_from_keys(keys: &serde_json::Map<String, serde_json::Value>) -> Res
     let mut track = toml::Table::new();
     for (key, value) in keys {
         let value = toml_value(key, value)?;
-        if VEHICLE_KEYS.contains(&key.as_str()) || OPTIONAL_VEHICLE_KEYS.contains(&key.as_str())
-        {
+        if VEHICLE_KEYS.contains(&key.as_str()) || OPTIONAL_VEHICLE_KEYS.contains(&key.as_str()) {
             vehicle.insert(key.clone(), value);
-        } else if TRACK_KEYS.contains(&key.as_str()) || LAYERED_TRACK_KEYS.contains(&key.as_str())
-        {
+        } else if TRACK_KEYS.contains(&key.as_str()) || LAYERED_TRACK_KEYS.contains(&key.as_str()) {
             track.insert(key.clone(), value);
         } else {
             let mut allowed: Vec<&str> = Vec::new();
@@ -89,7 +87,9 @@ fn toml_value(key: &str, value: &serde_json::Value) -> Result<toml::Value, Error
             if let Some(i) = n.as_i64() {
                 Ok(toml::Value::Integer(i))
             } else {
-                n.as_f64().map(toml::Value::Float).ok_or_else(|| bad("not a number"))
+                n.as_f64()
+                    .map(toml::Value::Float)
+                    .ok_or_else(|| bad("not a number"))
             }
         }
         Value::String(s) => Ok(toml::Value::String(s.clone())),

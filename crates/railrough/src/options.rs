@@ -319,15 +319,15 @@ mod tests {
 
     #[test]
     fn options_read_from_plain_values_and_refuse_unknown_ones() {
-        let o: IdentifyOptions =
-            serde_json::from_str(r#"{"segment_length": 4, "roughness_bands": "none", "fmin": 30, "fmax": 300}"#)
-                .unwrap();
+        let o: IdentifyOptions = serde_json::from_str(
+            r#"{"segment_length": 4, "roughness_bands": "none", "fmin": 30, "fmax": 300}"#,
+        )
+        .unwrap();
         assert_eq!(o.roughness_bands, BandTerm::None);
         assert!(o.validate().is_ok());
         let e = serde_json::from_str::<DeriveOptions>(r#"{"segment_lenght": 4}"#).unwrap_err();
         assert!(e.to_string().contains("segment_lenght"), "{e}");
-        let o: DeriveOptions =
-            serde_json::from_str(r#"{"track": "id.json", "start": 5}"#).unwrap();
+        let o: DeriveOptions = serde_json::from_str(r#"{"track": "id.json", "start": 5}"#).unwrap();
         assert_eq!(o.track.as_deref(), Some(std::path::Path::new("id.json")));
     }
 

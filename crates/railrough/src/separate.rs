@@ -196,7 +196,10 @@ pub(crate) fn separate_input(
         ..DeriveSettings::default()
     };
     let separate_error = |cause| {
-        Error::derive(Message::text(format!("cannot separate {}", input.name())), cause)
+        Error::derive(
+            Message::text(format!("cannot separate {}", input.name())),
+            cause,
+        )
     };
     let opts = read_options(options.speed);
     let (st, fault_list, stats) = stream_recording(
@@ -210,9 +213,9 @@ pub(crate) fn separate_input(
     if let Some(a) = options.start {
         let (first, end) = (stats.first_position_m, stats.covered_end_m);
         if a >= end {
-            return Err(Error::invalid(Message::default().option("start").and(format!(
-                " {a} m lies outside the recording, which covers {first:.2}-{end:.2} m"
-            ))));
+            return Err(Error::invalid(Message::default().option("start").and(
+                format!(" {a} m lies outside the recording, which covers {first:.2}-{end:.2} m"),
+            )));
         }
     }
     events(Event::Read {

@@ -59,7 +59,9 @@ impl Input<'_> {
             cause,
         };
         match self {
-            Input::File(p) => RecordingReader::open(p, opts).map(Source::File).map_err(wrap),
+            Input::File(p) => RecordingReader::open(p, opts)
+                .map(Source::File)
+                .map_err(wrap),
             Input::Samples(s) => {
                 let arrays = s.arrays()?;
                 RecordingReader::from_arrays(arrays, opts)
@@ -312,7 +314,10 @@ fn derive_chunked(
     chunk_rows: usize,
 ) -> Result<(Derivation, FaultLog, StreamStats), Error> {
     let derive_error = |cause| {
-        Error::derive(Message::text(format!("cannot derive {}", input.name())), cause)
+        Error::derive(
+            Message::text(format!("cannot derive {}", input.name())),
+            cause,
+        )
     };
     let source = input.open(opts)?;
     let sample_rate_hz = source.sample_rate_hz();
@@ -542,71 +547,79 @@ mod tests {
         let path = dir.join("faulty.csv");
         faulty_csv(&path);
         let track = TrackSource::Fixed(Model::table1());
-        let settings = DeriveSettings::default();
+        // keep_narrowband is honoured by both paths: the documents agree either way.
+        for keep_narrowband in [true, false] {
+            let settings = DeriveSettings {
+                keep_narrowband,
+                ..DeriveSettings::default()
+            };
 
-        let loaded = recording::load(&path, None).unwrap();
-        let kinds: Vec<&str> = loaded.rec.faults.iter().map(|f| f.kind.name()).collect();
-        for k in ["gap", "nonfinite", "clipped", "stopped", "reversing"] {
-            assert!(kinds.contains(&k), "{k} missing from {kinds:?}");
-        }
-        let whole = derive_recording(
-            &loaded.samples(),
-            &loaded.bad,
-            &track,
-            &settings,
-            None,
-            &|_, _| {},
-        )
-        .unwrap();
-        assert!(!whole.skipped.is_empty() && whole.sections.len() >= 3);
-        assert!(whole
-            .sections
-            .iter()
-            .any(|s| !s.segments_excluded.is_empty()));
-        let whole_json = serde_json::to_string(&whole).unwrap();
-        let whole_faults = serde_json::to_string(&loaded.fault_reports()).unwrap();
-
-        // Chunks smaller than a section, not aligned with anything, and the default.
-        for chunk in [4093, 50_000, CHUNK_ROWS] {
-            let mut calls = 0;
-            let (d, faults, stats) = derive_chunked(
-                Input::File(&path),
-                &ReadOptions::default(),
-                settings,
-                track.clone(),
+            let loaded = recording::load(&path, None).unwrap();
+            let kinds: Vec<&str> = loaded.rec.faults.iter().map(|f| f.kind.name()).collect();
+            for k in ["gap", "nonfinite", "clipped", "stopped", "reversing"] {
+                assert!(kinds.contains(&k), "{k} missing from {kinds:?}");
+            }
+            let whole = derive_recording(
+                &loaded.samples(),
+                &loaded.bad,
+                &track,
+                &settings,
                 None,
-                &mut |_| calls += 1,
-                chunk,
+                &|_, _| {},
             )
             .unwrap();
-            // Same samples, same arithmetic in the same order: the documents are identical.
-            assert_eq!(
-                serde_json::to_string(&d).unwrap(),
-                whole_json,
-                "chunk {chunk}"
-            );
-            assert_eq!(
-                serde_json::to_string(&fault_reports(&faults)).unwrap(),
-                whole_faults
-            );
-            assert_eq!(faults.len(), faults.listed().len());
-            assert_eq!(stats.rows, loaded.rec.len());
-            assert_eq!(calls, stats.chunks);
-            assert_eq!(
-                stats.covered_end_m.to_bits(),
-                loaded.samples().covered_end_m().to_bits()
-            );
-            assert_eq!(
-                stats.duration_s.to_bits(),
-                loaded.rec.duration_s().to_bits()
-            );
-            // Bounded: a section (62 m at 20 m/s is 79 360 samples) and a chunk, with room
-            // for the section that follows.
-            assert!(
-                stats.peak_buffered_samples < 2 * 79_360 + chunk,
-                "chunk {chunk}: {}",
-                stats.peak_buffered_samples
-            );
+            assert!(!whole.skipped.is_empty() && whole.sections.len() >= 3);
+            assert!(whole
+                .sections
+                .iter()
+                .any(|s| !s.segments_excluded.is_empty()));
+            let whole_json = serde_json::to_string(&whole).unwrap();
+            let whole_faults = serde_json::to_string(&loaded.fault_reports()).unwrap();
+
+            // Chunks smaller than a section, not aligned with anything, and the default.
+            for chunk in [4093, 50_000, CHUNK_ROWS] {
+                let mut calls = 0;
+                let (d, faults, stats) = derive_chunked(
+                    Input::File(&path),
+                    &ReadOptions::default(),
+                    settings,
+                    track.clone(),
+                    None,
+                    &mut |_| calls += 1,
+                    chunk,
+                )
+                .unwrap();
+                // Same samples, same arithmetic in the same order: the documents are identical.
+                assert_eq!(
+                    serde_json::to_string(&d).unwrap(),
+                    whole_json,
+                    "chunk {chunk}"
+                );
+                assert_eq!(
+                    serde_json::to_string(&fault_reports(&faults)).unwrap(),
+                    whole_faults
+                );
+                assert_eq!(faults.len(), faults.listed().len());
+                assert_eq!(stats.rows, loaded.rec.len());
+                assert_eq!(calls, stats.chunks);
+                assert_eq!(
+                    stats.covered_end_m.to_bits(),
+                    loaded.samples().covered_end_m().to_bits()
+                );
+                assert_eq!(
+                    stats.duration_s.to_bits(),
+                    loaded.rec.duration_s().to_bits()
+                );
+                // Bounded: a section (62 m at 20 m/s is 79 360 samples) and a chunk, with room
+                // for the section that follows.
+                assert!(
+                    stats.peak_buffered_samples < 2 * 79_360 + chunk,
+                    "chunk {chunk}: {}",
+                    stats.peak_buffered_samples
+                );
+            }
+            let narrow = whole.sections.iter().all(|s| s.narrowband.psd.is_empty());
+            assert_eq!(narrow, !keep_narrowband);
         }
         std::fs::remove_dir_all(&dir).ok();
     }

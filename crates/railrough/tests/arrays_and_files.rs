@@ -24,7 +24,11 @@ fn simulated(dir: &Path) -> SimulatedRecording {
     )
     .unwrap();
     let mut rec = simulate_file(&sim).unwrap();
-    assert!(rec.report.simulated && rec.time_s.len() > 89_000, "{}", rec.time_s.len());
+    assert!(
+        rec.report.simulated && rec.time_s.len() > 89_000,
+        "{}",
+        rec.time_s.len()
+    );
     for a in &mut rec.accel_mps2[40_000..40_100] {
         *a = f64::NAN;
     }
@@ -43,8 +47,7 @@ fn arrays_give_the_numbers_of_the_same_recording_as_a_file() {
     let dir = tempfile::tempdir().unwrap();
     let rec = simulated(dir.path());
     let csv = dir.path().join("rec.csv");
-    railrough_io::write_recording_csv(&csv, &rec.time_s, &rec.position_m, &rec.accel_mps2)
-        .unwrap();
+    railrough_io::write_recording_csv(&csv, &rec.time_s, &rec.position_m, &rec.accel_mps2).unwrap();
     let model = Model::table1();
     let samples = Samples::with_times(&rec.accel_mps2, &rec.time_s).position(&rec.position_m);
 

@@ -3,8 +3,8 @@
 
 use crate::commands::profile::{plot_atomic, process_file, write_atomic};
 use crate::commands::{finite_f64, print_json, print_stdout, Context};
-use crate::plot::{self, LineStyle, PlotSpec, Series};
 use anyhow::Context as _;
+use railrough::plot::{self, LineStyle, PlotSpec, Series};
 use railrough_direct::{
     compare_spectra, Comparison, DirectSettings, SpectrumBand, SpectrumSection,
 };
@@ -316,7 +316,7 @@ fn write_plots(dir: &Path, c: &Comparison) -> anyhow::Result<()> {
     ] {
         for ext in ["svg", "png"] {
             plot_atomic(&dir.join(format!("{stem}.{ext}")), |p| {
-                plot::wavelength_plot(p, spec)
+                Ok(plot::wavelength_plot(p, spec)?)
             })?;
         }
     }

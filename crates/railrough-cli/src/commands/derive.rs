@@ -9,8 +9,8 @@ use crate::commands::{
     events, lib, model::load_model, overlap_fraction, positive_f64, print_json, print_stdout,
     Context,
 };
-use crate::plot::{self, HeatmapSpec, LineStyle, PlotSpec, Series};
 use anyhow::Context as _;
+use railrough::plot::{self, HeatmapSpec, LineStyle, PlotSpec, Series};
 use railrough::{DeriveBand, DeriveOptions, DeriveReport, DeriveSection, FaultReport};
 use railrough_spectra::iso3095_2013_limit;
 use std::fmt::Write as _;
@@ -121,10 +121,10 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         .map(|p| ("--csv", p))
         .into_iter()
         .collect();
-    crate::output::refuse_clashes(&inputs, &outputs)?;
+    railrough::output::refuse_clashes(&inputs, &outputs)?;
     // Created now, so that an unwritable --csv fails before the derivation.
     let csv_out = match &args.csv {
-        Some(p) => Some(crate::output::OutputFile::create(p, "--csv")?),
+        Some(p) => Some(railrough::output::OutputFile::create(p, "--csv")?),
         None => None,
     };
     let model = load_model(&args.input.model)?;
@@ -212,7 +212,7 @@ fn level_of(s: &DeriveSection, w: f64) -> Option<f64> {
 }
 
 /// The roughness map: one row per derived section, one column per band (dB re 1 um).
-fn write_map_csv(mut out: crate::output::OutputFile, d: &DeriveReport) -> anyhow::Result<()> {
+fn write_map_csv(mut out: railrough::output::OutputFile, d: &DeriveReport) -> anyhow::Result<()> {
     let bands = band_union(&d.sections);
     let mut s = String::from("start_m,end_m,speed_mps");
     for w in &bands {
@@ -236,7 +236,7 @@ fn write_map_csv(mut out: crate::output::OutputFile, d: &DeriveReport) -> anyhow
     out.writer()
         .write_all(s.as_bytes())
         .context("cannot write --csv")?;
-    out.commit()
+    Ok(out.commit()?)
 }
 
 /// Writes each section's spectrum (SVG and PNG) and, with several sections, the heat maps;
@@ -352,12 +352,7 @@ fn write_plots(
 
 /// Columns along the track (derived sections; skipped stretches and gaps as missing cells),
 /// rows of bands with the shortest wavelength at the bottom.
-fn heatmap_spec(
-    d: &DeriveReport,
-    value_label: &str,
-    title: &str,
-    exceedance: bool,
-) -> HeatmapSpec {
+fn heatmap_spec(d: &DeriveReport, value_label: &str, title: &str, exceedance: bool) -> HeatmapSpec {
     let mut cols: Vec<(f64, f64, Option<&DeriveSection>)> = d
         .sections
         .iter()

@@ -7,8 +7,8 @@ use crate::commands::{
     events, lib, model::load_model, overlap_fraction, positive_f64, print_json, print_stdout,
     Context,
 };
-use crate::plot::{self, LineStyle, Marker, PlotSpec, Series};
 use anyhow::Context as _;
+use railrough::plot::{self, LineStyle, Marker, PlotSpec, Series};
 use railrough::{BandTerm, IdentifiedSection, IdentifyOptions, IdentifyReport, Model};
 use railrough_fit::MAX_ROUGHNESS_ORDER;
 use std::f64::consts::TAU;

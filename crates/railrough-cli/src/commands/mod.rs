@@ -94,9 +94,9 @@ pub fn events<'a>(
 }
 
 /// Writes `text` to standard output. A closed pipe surfaces as
-/// [`crate::output::StdoutClosed`], so `railrough ... | head` ends quietly.
+/// [`crate::stdout::StdoutClosed`], so `railrough ... | head` ends quietly.
 pub fn print_stdout(text: &str) -> anyhow::Result<()> {
-    crate::output::print_stdout(text)
+    crate::stdout::print_stdout(text)
 }
 
 /// Prints `value` as one pretty JSON document on standard output.
@@ -164,11 +164,11 @@ mod tests {
 
     #[test]
     fn only_a_closed_standard_output_is_quiet() {
-        let e = anyhow::anyhow!(crate::output::StdoutClosed).context("writing the table");
-        assert!(crate::output::is_stdout_closed(&e));
+        let e = anyhow::anyhow!(crate::stdout::StdoutClosed).context("writing the table");
+        assert!(crate::stdout::is_stdout_closed(&e));
         // A broken pipe on a file output is an error like any other.
         let file = anyhow::Error::from(std::io::Error::from(std::io::ErrorKind::BrokenPipe))
             .context("cannot write --csv out.csv");
-        assert!(!crate::output::is_stdout_closed(&file));
+        assert!(!crate::stdout::is_stdout_closed(&file));
     }
 }

@@ -7,8 +7,8 @@
 //! bay-averaged transfers. The phase is that of H with the bay-averaged rail receptance.
 
 use crate::commands::{positive_f64, print_json, print_stdout, Context};
-use crate::plot::{self, LineStyle, Marker, PlotSpec, Series};
 use anyhow::{bail, Context as _};
+use railrough::plot::{self, LineStyle, Marker, PlotSpec, Series};
 use railrough_dynamics::{
     p2, pinned_pinned_hz, rail_receptance_peaks, seat_resonances, static_track_stiffness,
     transfer_peaks, transfer_table, ExtremumKind, Model, RailModel,
@@ -422,7 +422,7 @@ fn write_plot(
         series,
         markers,
     };
-    plot::line_plot(path, &spec)
+    Ok(plot::line_plot(path, &spec)?)
 }
 
 /// Reads and validates a model file (INTERFACE.md "Model file"); the message names the

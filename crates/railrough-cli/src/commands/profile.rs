@@ -5,8 +5,8 @@
 use crate::commands::{
     finite_f64, overlap_fraction, positive_f64, print_json, print_stdout, Context,
 };
-use crate::plot::{self, LineStyle, PlotSpec, Series};
 use anyhow::Context as _;
+use railrough::plot::{self, LineStyle, PlotSpec, Series};
 use railrough_direct::{
     process_measurement, DirectResult, DirectSection, DirectSettings, MeasurementLine,
     SpikeSettings, CURVATURE_RADIUS_M,
@@ -378,18 +378,20 @@ fn write_plots(dir: &Path, sections: &[DirectSection]) -> anyhow::Result<usize> 
         };
         for ext in ["svg", "png"] {
             let path = dir.join(format!("profile-section-{:03}.{ext}", sec.index));
-            plot_atomic(&path, |p| plot::wavelength_plot(p, &spec))?;
+            plot_atomic(&path, |p| Ok(plot::wavelength_plot(p, &spec)?))?;
             n += 1;
         }
     }
     Ok(n)
 }
 
-/// Writes `bytes` to `path` through the shared atomic output ([`crate::output::write_file`]):
+/// Writes `bytes` to `path` through the shared atomic output ([`railrough::output::write_file`]):
 /// a temporary file in the same folder, renamed over `path` when complete, removed if the
 /// run is interrupted.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    crate::output::write_file(path, "the output", |w| w.write_all(bytes))
+    Ok(railrough::output::write_file(path, "the output", |w| {
+        w.write_all(bytes)
+    })?)
 }
 
 /// Draws a figure with `draw`; the plot module writes every figure atomically (temporary

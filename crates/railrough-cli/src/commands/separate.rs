@@ -6,11 +6,10 @@ use crate::commands::report::{print_read_summary, write_summary};
 use crate::commands::{
     events, lib, model::load_model, positive_f64, print_json, print_stdout, Context,
 };
-use crate::plot::{self, LineStyle, PlotSpec, Series};
 use anyhow::Context as _;
+use railrough::plot::{self, LineStyle, PlotSpec, Series};
 use railrough::{
-    ComponentBands, SeparateOptions, SeparateReport, SeparatedNarrowband,
-    WheelOutReport,
+    ComponentBands, SeparateOptions, SeparateReport, SeparatedNarrowband, WheelOutReport,
 };
 use railrough_spectra::{iso3095_2013_limit, Band};
 use std::fmt::Write as _;
@@ -139,10 +138,10 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         .map(|p| ("--wheel-out", p))
         .into_iter()
         .collect();
-    crate::output::refuse_clashes(&inputs, &outputs)?;
+    railrough::output::refuse_clashes(&inputs, &outputs)?;
     // Created now, so that an unwritable --wheel-out fails before the separation.
     let wheel_file = match &args.wheel_out {
-        Some(p) => Some(crate::output::OutputFile::create(p, "--wheel-out")?),
+        Some(p) => Some(railrough::output::OutputFile::create(p, "--wheel-out")?),
         None => None,
     };
     let model = load_model(&args.input.model)?;

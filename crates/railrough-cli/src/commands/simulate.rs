@@ -6,8 +6,8 @@
 //! summary.
 
 use crate::commands::{lib, print_json, Context};
-use crate::output::OutputFile;
 use anyhow::{bail, Context as _};
+use railrough::output::OutputFile;
 use railrough::simulate::config::Source;
 use railrough::simulate::roughness::{Built, ProfileReport};
 use railrough::simulate::speed_text;
@@ -128,7 +128,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             outs.push(("--roughness-out (rail)", r.as_path()));
             outs.push(("--roughness-out (wheel)", w.as_path()));
         }
-        crate::output::refuse_clashes(&inputs, &outs)?;
+        railrough::output::refuse_clashes(&inputs, &outs)?;
         let recording = OutputFile::create(out_path, "--out")?;
         let profiles = match &profile_paths {
             Some((r, w)) => Some((
@@ -194,7 +194,9 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         report.duration_s
     ));
     if let Some(lost) = report.loss_of_contact_samples.filter(|&l| l > 0) {
-        ctx.progress(format_args!("note: the wheel lost contact at {lost} samples"));
+        ctx.progress(format_args!(
+            "note: the wheel lost contact at {lost} samples"
+        ));
     }
     if let Some((r, w)) = &profile_paths {
         ctx.progress(format_args!("wrote {} and {}", r.display(), w.display()));
@@ -249,5 +251,5 @@ fn write_profile(mut file: OutputFile, built: &Built) -> anyhow::Result<()> {
         .collect();
     write_profile_to(&mut file.writer(), &positions, &p.values_m)
         .context("cannot write --roughness-out")?;
-    file.commit()
+    Ok(file.commit()?)
 }

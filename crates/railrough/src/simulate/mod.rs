@@ -12,37 +12,7 @@ use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 
-/// An input error of plain text from format arguments.
-macro_rules! anyhow {
-    ($($t:tt)*) => {
-        $crate::error::Error::invalid_text(format!($($t)*))
-    };
-}
-pub(crate) use anyhow;
-
-/// Returns an input error of plain text from format arguments.
-macro_rules! bail {
-    ($($t:tt)*) => {
-        return Err($crate::simulate::anyhow!($($t)*))
-    };
-}
-pub(crate) use bail;
-
-/// Puts what was being done in front of an error's message.
-pub(crate) trait Context<T> {
-    fn context(self, what: &str) -> Result<T, Error>;
-    fn with_context(self, what: impl FnOnce() -> String) -> Result<T, Error>;
-}
-
-impl<T, E: Into<Error>> Context<T> for Result<T, E> {
-    fn context(self, what: &str) -> Result<T, Error> {
-        self.map_err(|e| e.into().in_context(what))
-    }
-
-    fn with_context(self, what: impl FnOnce() -> String) -> Result<T, Error> {
-        self.map_err(|e| e.into().in_context(&what()))
-    }
-}
+pub(crate) use crate::error::{anyhow, bail, Context};
 
 /// Most samples one run may simulate: the simulator holds about
 /// [`BYTES_PER_SIMULATED_SAMPLE`] bytes per sample (output columns, the roughness profiles

@@ -10,11 +10,13 @@
 //!   nothing to rename there.
 //! * Folders of outputs (the reproduce folder) are built under a temporary name beside the
 //!   final one and renamed when complete ([`OutputDir`]).
-//! * Standard output: a reader that goes away (`railrough model | head`) ends the run
-//!   quietly; [`print_stdout`] marks that error with [`StdoutClosed`], so a broken pipe on
-//!   a *file* output stays an error.
+//! * [`remove_temporaries`] removes what an interrupted process leaves (a signal handler
+//!   calls it: destructors do not run then).
+//!
+//! `what` arguments name the output in messages (an option such as `--csv`, or a
+//! description).
 
-use anyhow::{anyhow, bail, Context as _};
+use crate::error::{bail, Context as _, Error};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -49,34 +51,6 @@ pub fn remove_temporaries() {
     }
 }
 
-/// The error of writing to a standard output whose reader has gone away.
-#[derive(Debug)]
-pub struct StdoutClosed;
-
-impl std::fmt::Display for StdoutClosed {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("standard output was closed")
-    }
-}
-
-impl std::error::Error for StdoutClosed {}
-
-/// Writes `text` to standard output; a closed pipe becomes [`StdoutClosed`].
-pub fn print_stdout(text: &str) -> anyhow::Result<()> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(anyhow!(StdoutClosed)),
-        Err(e) => Err(anyhow::Error::from(e).context("cannot write to standard output")),
-    }
-}
-
-/// Whether an error chain is [`StdoutClosed`] (standard output's reader went away).
-pub fn is_stdout_closed(e: &anyhow::Error) -> bool {
-    e.chain()
-        .any(|c| c.downcast_ref::<StdoutClosed>().is_some())
-}
-
 /// The path as the file system resolves it: the canonical parent folder joined with the
 /// file name (the file itself need not exist yet), or the path as given when the parent
 /// does not exist.
@@ -106,11 +80,11 @@ pub fn same_path(a: &Path, b: &Path) -> bool {
 }
 
 /// Refuses outputs that name an input or each other. `inputs` and `outputs` are
-/// (option, path) pairs, e.g. `("--model", path)`, `("--csv", path)`.
+/// (name, path) pairs, e.g. `("--model", path)`, `("--csv", path)`.
 ///
 /// # Errors
 /// The first clash, naming both options.
-pub fn refuse_clashes(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> anyhow::Result<()> {
+pub fn refuse_clashes(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<(), Error> {
     for (k, (out_name, out)) in outputs.iter().enumerate() {
         for (in_name, input) in inputs {
             if same_path(out, input) {
@@ -193,7 +167,7 @@ impl Drop for OutputFile {
 
 impl OutputFile {
     /// Starts writing `path`; `what` names it in errors (e.g. "--csv").
-    pub fn create(path: &Path, what: &str) -> anyhow::Result<Self> {
+    pub fn create(path: &Path, what: &str) -> Result<Self, Error> {
         let context = || {
             format!(
                 "cannot write {what} {}",
@@ -253,7 +227,7 @@ impl OutputFile {
 
     /// Flushes and puts the file in place under its final name (permissions as a newly
     /// created file would have, or those of the file it replaces).
-    pub fn commit(mut self) -> anyhow::Result<()> {
+    pub fn commit(mut self) -> Result<(), Error> {
         let context = self.context();
         let target = std::mem::replace(&mut self.target, Target::Done);
         match target {
@@ -262,13 +236,13 @@ impl OutputFile {
             Target::Temp(w) => {
                 let tmp = w
                     .into_inner()
-                    .map_err(|e| anyhow::Error::from(e.into_error()))
+                    .map_err(|e| Error::from(e.into_error()))
                     .context(context.clone())?;
                 set_permissions(tmp.path(), &self.path);
                 let tmp_path = tmp.path().to_path_buf();
                 let result = tmp
                     .persist(&self.path)
-                    .map_err(|e| anyhow::Error::from(e.error))
+                    .map_err(|e| Error::from(e.error))
                     .context(context);
                 unregister(&tmp_path);
                 result.map(|_| ())
@@ -301,7 +275,7 @@ pub fn write_file(
     path: &Path,
     what: &str,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> anyhow::Result<()> {
+) -> Result<(), Error> {
     let mut out = OutputFile::create(path, what)?;
     let context = out.context();
     write(out.writer()).context(context)?;
@@ -310,7 +284,7 @@ pub fn write_file(
 
 /// A temporary path in `path`'s folder with `path`'s extension, for writers that take a
 /// path (the plotting backends): draw there, then [`TempPath::persist`] over `path`.
-pub fn temp_path_for(path: &Path) -> anyhow::Result<tempfile::TempPath> {
+pub fn temp_path_for(path: &Path) -> Result<tempfile::TempPath, Error> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -329,12 +303,12 @@ pub fn temp_path_for(path: &Path) -> anyhow::Result<tempfile::TempPath> {
 }
 
 /// Moves a finished temporary file (from [`temp_path_for`]) over `path`.
-pub fn persist_temp(tmp: tempfile::TempPath, path: &Path) -> anyhow::Result<()> {
+pub fn persist_temp(tmp: tempfile::TempPath, path: &Path) -> Result<(), Error> {
     set_permissions(&tmp, path);
     let tmp_path = tmp.to_path_buf();
     let result = tmp
         .persist(path)
-        .map_err(|e| anyhow::Error::from(e.error))
+        .map_err(|e| Error::from(e.error))
         .with_context(|| format!("cannot write {}", shorten(&path.display().to_string())));
     unregister(&tmp_path);
     result
@@ -345,6 +319,7 @@ pub fn persist_temp(tmp: tempfile::TempPath, path: &Path) -> anyhow::Result<()> 
 pub struct OutputDir {
     tmp: Option<tempfile::TempDir>,
     path: PathBuf,
+    what: String,
 }
 
 /// Name of the file whose presence marks a folder as an earlier output of the same
@@ -360,29 +335,29 @@ impl Drop for OutputDir {
 }
 
 impl OutputDir {
-    /// Starts the folder `path`. An existing folder is refused unless it is empty or holds
-    /// `marker` (an earlier output of this command, replaced whole at the commit); an
-    /// existing file of that name is refused.
-    pub fn create(path: &Path, marker: Marker) -> anyhow::Result<Self> {
-        let shown = shorten(&path.display().to_string());
+    /// Starts the folder `path` (`what` names it in messages). An existing folder is
+    /// refused unless it is empty or holds `marker` (an earlier output of this job, replaced
+    /// whole at the commit); an existing file of that name is refused.
+    pub fn create(path: &Path, what: &str, marker: Marker) -> Result<Self, Error> {
+        let shown = format!("{what} {}", shorten(&path.display().to_string()));
         if path.exists() {
             if !path.is_dir() {
-                bail!("--out {shown} exists and is not a folder");
+                bail!("{shown} exists and is not a folder");
             }
             let empty = std::fs::read_dir(path)
-                .with_context(|| format!("cannot read --out {shown}"))?
+                .with_context(|| format!("cannot read {shown}"))?
                 .next()
                 .is_none();
             if !empty && !path.join(marker).is_file() {
                 bail!(
-                    "--out {shown} is a folder with other files in it (no {marker}): refusing \
-                     to replace it; choose an empty or new folder"
+                    "{shown} is a folder with other files in it (no {marker}): refusing to \
+                     replace it; choose an empty or new folder"
                 );
             }
         }
         let parent = folder_of(path);
         std::fs::create_dir_all(parent)
-            .with_context(|| format!("cannot create the folder of --out {shown}"))?;
+            .with_context(|| format!("cannot create the folder of {shown}"))?;
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -391,11 +366,12 @@ impl OutputDir {
             .prefix(&format!(".{name}."))
             .suffix(".partial")
             .tempdir_in(parent)
-            .with_context(|| format!("cannot create --out {shown}"))?;
+            .with_context(|| format!("cannot create {shown}"))?;
         register(tmp.path());
         Ok(OutputDir {
             tmp: Some(tmp),
             path: path.to_path_buf(),
+            what: what.to_string(),
         })
     }
 
@@ -406,8 +382,12 @@ impl OutputDir {
 
     /// Puts the folder in place: an earlier folder of that name is moved aside, the new one
     /// renamed in, then the old one removed.
-    pub fn commit(mut self) -> anyhow::Result<()> {
-        let shown = shorten(&self.path.display().to_string());
+    pub fn commit(mut self) -> Result<(), Error> {
+        let shown = format!(
+            "{} {}",
+            self.what,
+            shorten(&self.path.display().to_string())
+        );
         // (the staged folder stays registered until it is renamed into place)
         let Some(tmp) = self.tmp.take() else {
             return Ok(());
@@ -425,7 +405,7 @@ impl OutputDir {
                 std::process::id()
             ));
             std::fs::rename(&self.path, &aside)
-                .with_context(|| format!("cannot replace --out {shown}"))?;
+                .with_context(|| format!("cannot replace {shown}"))?;
             Some(aside)
         } else {
             None
@@ -436,7 +416,7 @@ impl OutputDir {
                 let _ = std::fs::rename(aside, &self.path);
             }
             let _ = std::fs::remove_dir_all(&staged);
-            return Err(anyhow::Error::from(e).context(format!("cannot create --out {shown}")));
+            return Err(Error::from(e).in_context(&format!("cannot create {shown}")));
         }
         unregister(&staged);
         if let Some(aside) = old {
@@ -508,17 +488,17 @@ mod tests {
     fn an_output_folder_replaces_only_an_earlier_output() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("repro");
-        let d = OutputDir::create(&out, "summary.json").unwrap();
+        let d = OutputDir::create(&out, "--out", "summary.json").unwrap();
         std::fs::write(d.staging().join("summary.json"), "{}").unwrap();
         d.commit().unwrap();
-        let d = OutputDir::create(&out, "summary.json").unwrap();
+        let d = OutputDir::create(&out, "--out", "summary.json").unwrap();
         std::fs::write(d.staging().join("summary.json"), "{\"n\":2}").unwrap();
         drop(d); // interrupted: the earlier folder stands
         assert_eq!(
             std::fs::read_to_string(out.join("summary.json")).unwrap(),
             "{}"
         );
-        let d = OutputDir::create(&out, "summary.json").unwrap();
+        let d = OutputDir::create(&out, "--out", "summary.json").unwrap();
         std::fs::write(d.staging().join("summary.json"), "{\"n\":3}").unwrap();
         d.commit().unwrap();
         assert_eq!(
@@ -529,7 +509,7 @@ mod tests {
         let other = dir.path().join("other");
         std::fs::create_dir(&other).unwrap();
         std::fs::write(other.join("notes.txt"), "mine").unwrap();
-        assert!(OutputDir::create(&other, "summary.json").is_err());
+        assert!(OutputDir::create(&other, "--out", "summary.json").is_err());
     }
 
     #[test]

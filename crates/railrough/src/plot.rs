@@ -5,7 +5,7 @@
 //! looks the same on every machine. SVG files name the `sans-serif` family and leave the
 //! rendering to the viewer.
 
-use anyhow::{anyhow, bail, Context as _};
+use crate::error::{anyhow, bail, Context as _, Error};
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -111,7 +111,7 @@ enum Format {
     Png,
 }
 
-fn format_of(path: &Path) -> anyhow::Result<Format> {
+fn format_of(path: &Path) -> Result<Format, Error> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -127,7 +127,7 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
 }
 
 /// Registers the embedded font once; plotters looks fonts up by family name.
-fn register_fonts() -> anyhow::Result<()> {
+fn register_fonts() -> Result<(), Error> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
@@ -147,9 +147,9 @@ fn register_fonts() -> anyhow::Result<()> {
 /// interrupted run never leaves a truncated or empty figure under the final name.
 fn render(
     path: &Path,
-    draw_svg: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> anyhow::Result<()>,
-    draw_png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
+    draw_svg: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), Error>,
+    draw_png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), Error>,
+) -> Result<(), Error> {
     register_fonts()?;
     let what = || format!("cannot write the figure {}", path.display());
     let format = format_of(path)?;
@@ -178,7 +178,7 @@ fn render(
 /// # Errors
 /// An unsupported extension, a series with no finite point, non-positive x on a log axis,
 /// or a file that cannot be written.
-pub fn line_plot(path: &Path, spec: &PlotSpec) -> anyhow::Result<()> {
+pub fn line_plot(path: &Path, spec: &PlotSpec) -> Result<(), Error> {
     let (x_range, y_range) = data_ranges(spec)?;
     render(
         path,
@@ -193,7 +193,7 @@ pub fn line_plot(path: &Path, spec: &PlotSpec) -> anyhow::Result<()> {
 /// Inconsistent dimensions, no finite value, an empty colour range, an unsupported
 /// extension, or a file that cannot be written.
 #[allow(dead_code)] // Used by the roughness map.
-pub fn heatmap(path: &Path, spec: &HeatmapSpec) -> anyhow::Result<()> {
+pub fn heatmap(path: &Path, spec: &HeatmapSpec) -> Result<(), Error> {
     let nx = spec.x_edges.len().saturating_sub(1);
     let ny = spec.y_labels.len();
     if nx == 0 || ny == 0 {
@@ -235,7 +235,7 @@ pub fn heatmap(path: &Path, spec: &HeatmapSpec) -> anyhow::Result<()> {
 type Range2 = ((f64, f64), (f64, f64));
 
 /// Axis ranges covering all finite points (and markers), with a 5 % margin in y.
-fn data_ranges(spec: &PlotSpec) -> anyhow::Result<Range2> {
+fn data_ranges(spec: &PlotSpec) -> Result<Range2, Error> {
     let mut x = (f64::INFINITY, f64::NEG_INFINITY);
     let mut y = (f64::INFINITY, f64::NEG_INFINITY);
     for s in &spec.series {
@@ -304,7 +304,7 @@ fn draw_line_plot<DB: DrawingBackend>(
     spec: &PlotSpec,
     x: (f64, f64),
     y: (f64, f64),
-) -> anyhow::Result<()> {
+) -> Result<(), Error> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
     root.fill(&WHITE).map_err(err)?;
     let mut builder = ChartBuilder::on(&root);
@@ -333,7 +333,7 @@ fn draw_overlays<'a, DB, X>(
     spec: &PlotSpec,
     y: (f64, f64),
     pos: SeriesLabelPosition,
-) -> anyhow::Result<()>
+) -> Result<(), Error>
 where
     DB: DrawingBackend + 'a,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -382,7 +382,7 @@ where
 fn draw_series<'a, DB, X>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
     series: &[Series],
-) -> anyhow::Result<bool>
+) -> Result<bool, Error>
 where
     DB: DrawingBackend + 'a,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -434,7 +434,7 @@ fn finish_line_plot<'a, DB, X>(
     mut chart: ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
     spec: &PlotSpec,
     y: (f64, f64),
-) -> anyhow::Result<()>
+) -> Result<(), Error>
 where
     DB: DrawingBackend + 'a,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -460,7 +460,7 @@ fn draw_heatmap<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     spec: &HeatmapSpec,
     range: (f64, f64),
-) -> anyhow::Result<()> {
+) -> Result<(), Error> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
     root.fill(&WHITE).map_err(err)?;
     let (main, bar) = root.split_horizontally(SIZE.0 - 150);
@@ -588,7 +588,7 @@ fn level_colour(v: f64, range: (f64, f64)) -> RGBColor {
 ///
 /// # Errors
 /// As [`line_plot`], and a wavelength that is not positive.
-pub fn wavelength_plot(path: &Path, spec: &PlotSpec) -> anyhow::Result<()> {
+pub fn wavelength_plot(path: &Path, spec: &PlotSpec) -> Result<(), Error> {
     // Plot u = -lg(wavelength) on a linear axis: increasing u is decreasing wavelength.
     let to_u = |w: f64| -w.log10();
     let mut u_spec = spec.clone();
@@ -645,7 +645,7 @@ fn draw_wavelength_plot<DB: DrawingBackend>(
     spec: &PlotSpec,
     x: (f64, f64),
     y: (f64, f64),
-) -> anyhow::Result<()> {
+) -> Result<(), Error> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
