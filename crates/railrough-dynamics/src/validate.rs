@@ -19,218 +19,325 @@ use crate::model::{Model, RailShear, Supports, Track, Vehicle};
 
 /// One parameter's allowed range: `min < value <= max` (or `min <= value` with
 /// `min_inclusive`), in the parameter's SI unit.
-struct Range {
-    name: &'static str,
-    value: f64,
-    min: f64,
-    min_inclusive: bool,
-    max: f64,
-    allowed: &'static str,
+/// The allowed range of one model parameter: finite, above `min` (or at it, when
+/// `min_inclusive`) and at most `max`, in `unit`. The table [`LIMITS`] is the one source of
+/// the ranges: the checks below, the model-file reader's messages and the key list that
+/// `railrough keys` prints read it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limit {
+    /// `table.key` as in the model file.
+    pub name: &'static str,
+    /// Lower bound, in `unit`.
+    pub min: f64,
+    /// Whether `min` itself is allowed.
+    pub min_inclusive: bool,
+    /// Upper bound (allowed), in `unit`.
+    pub max: f64,
+    /// SI unit of the value.
+    pub unit: &'static str,
+    /// Why the bound is there, when it is not obvious (starts with a space, or empty).
+    pub note: &'static str,
+    /// The range as the error message says it: `must be finite, > 1e-3 and <= 1e6 kg ...`.
+    pub allowed: &'static str,
 }
 
-impl Range {
-    fn check(&self) -> Result<(), DynamicsError> {
+impl Limit {
+    /// Whether `value` is in range.
+    pub fn admits(&self, value: f64) -> bool {
         let above_min = if self.min_inclusive {
-            self.value >= self.min
+            value >= self.min
         } else {
-            self.value > self.min
+            value > self.min
         };
-        // NaN fails both comparisons and is refused with the rest.
-        if self.value.is_finite() && above_min && self.value <= self.max {
+        value.is_finite() && above_min && value <= self.max
+    }
+
+    fn check(&self, value: f64) -> Result<(), DynamicsError> {
+        if self.admits(value) {
             Ok(())
         } else {
             Err(DynamicsError::InvalidModel {
                 name: self.name,
-                value: self.value,
+                value,
                 allowed: self.allowed,
             })
         }
     }
-}
 
-fn range(name: &'static str, value: f64, min: f64, max: f64, allowed: &'static str) -> Range {
-    Range {
-        name,
-        value,
-        min,
-        min_inclusive: false,
-        max,
-        allowed,
+    /// The range without the unit's prefix words: `> 0.001 and <= 1e6` (`>=` for an
+    /// inclusive minimum).
+    pub fn range_text(&self) -> String {
+        let op = if self.min_inclusive { ">=" } else { ">" };
+        format!("{op} {:e} and <= {:e}", self.min, self.max)
     }
 }
 
-/// Frequencies (Hz) at which [`Model::validate`] evaluates the transfer function: from
-/// below the bogie bounce to above the contact resonance.
+macro_rules! limit {
+    ($name:literal, ">=", $($rest:tt)*) => {
+        limit!(@ $name, true, ">=", $($rest)*)
+    };
+    ($name:literal, ">", $($rest:tt)*) => {
+        limit!(@ $name, false, ">", $($rest)*)
+    };
+    (@ $name:literal, $inclusive:literal, $op:literal, $min:expr, $min_text:literal, $max:expr, $max_text:literal, $unit:literal, $note:literal) => {
+        Limit {
+            name: $name,
+            min: $min,
+            min_inclusive: $inclusive,
+            max: $max,
+            unit: $unit,
+            note: $note,
+            allowed: concat!(
+                "must be finite, ", $op, " ", $min_text, " and <= ", $max_text, " ", $unit, $note
+            ),
+        }
+    };
+}
+
+/// Every model parameter's range, in model-file order.
+pub const LIMITS: &[Limit] = &[
+    limit!(
+        "vehicle.wheel_mass",
+        ">",
+        1e-3,
+        "1e-3",
+        1e6,
+        "1e6",
+        "kg",
+        ""
+    ),
+    limit!(
+        "vehicle.bogie_mass",
+        ">",
+        1e-3,
+        "1e-3",
+        1e7,
+        "1e7",
+        "kg",
+        ""
+    ),
+    limit!(
+        "vehicle.suspension_stiffness",
+        ">",
+        1.0,
+        "1",
+        1e12,
+        "1e12",
+        "N/m",
+        ""
+    ),
+    limit!(
+        "vehicle.suspension_damping",
+        ">=",
+        0.0,
+        "0",
+        1e10,
+        "1e10",
+        "N s/m",
+        ""
+    ),
+    limit!(
+        "vehicle.wheel_diameter",
+        ">",
+        1e-2,
+        "0.01",
+        10.0,
+        "10",
+        "m",
+        ""
+    ),
+    limit!(
+        "track.contact_stiffness",
+        ">",
+        1e3,
+        "1e3",
+        1e13,
+        "1e13",
+        "N/m",
+        ""
+    ),
+    limit!("track.rail_mass", ">", 1e-2, "0.01", 1e5, "1e5", "kg/m", ""),
+    limit!(
+        "track.rail_bending_stiffness",
+        ">",
+        1.0,
+        "1",
+        1e11,
+        "1e11",
+        "N m^2",
+        ""
+    ),
+    limit!(
+        "track.foundation_stiffness",
+        ">",
+        1.0,
+        "1",
+        1e13,
+        "1e13",
+        "N/m^2",
+        ""
+    ),
+    limit!(
+        "track.foundation_damping",
+        ">",
+        1e-3,
+        "1e-3",
+        1e11,
+        "1e11",
+        "N s/m^2",
+        " (without foundation damping the rail receptance is infinite at the cut-on frequency)"
+    ),
+    limit!(
+        "track.rail_shear_stiffness",
+        ">",
+        1e3,
+        "1e3",
+        1e13,
+        "1e13",
+        "N",
+        ""
+    ),
+    limit!(
+        "track.rail_rotary_inertia",
+        ">",
+        1e-9,
+        "1e-9",
+        1e3,
+        "1e3",
+        "kg m",
+        ""
+    ),
+    limit!(
+        "track.sleeper_spacing",
+        ">",
+        1e-2,
+        "0.01",
+        10.0,
+        "10",
+        "m",
+        ""
+    ),
+    limit!(
+        "track.pad_stiffness",
+        ">",
+        1e3,
+        "1e3",
+        1e13,
+        "1e13",
+        "N/m",
+        ""
+    ),
+    limit!(
+        "track.pad_damping",
+        ">",
+        1e-3,
+        "1e-3",
+        1e10,
+        "1e10",
+        "N s/m",
+        " (without damping the rail receptance is infinite at the edges of the pass bands)"
+    ),
+    limit!(
+        "track.sleeper_mass",
+        ">",
+        1e-2,
+        "0.01",
+        1e5,
+        "1e5",
+        "kg",
+        ""
+    ),
+    limit!(
+        "track.ballast_stiffness",
+        ">",
+        1e3,
+        "1e3",
+        1e13,
+        "1e13",
+        "N/m",
+        ""
+    ),
+    limit!(
+        "track.ballast_damping",
+        ">",
+        1e-3,
+        "1e-3",
+        1e10,
+        "1e10",
+        "N s/m",
+        " (without damping the rail receptance is infinite at the edges of the pass bands)"
+    ),
+];
+
+/// The range of a model parameter by its `table.key` name; `None` for a name that is not
+/// a model parameter.
+pub fn limit(name: &str) -> Option<&'static Limit> {
+    LIMITS.iter().find(|l| l.name == name)
+}
+
+/// Checks `value` against the range of `name`, one of the names in [`LIMITS`].
+fn check(name: &'static str, value: f64) -> Result<(), DynamicsError> {
+    match limit(name) {
+        Some(l) => l.check(value),
+        None => Err(DynamicsError::InvalidModel {
+            name,
+            value,
+            allowed: "a model parameter with a range in LIMITS",
+        }),
+    }
+}
+
 const PROBE_FREQUENCIES_HZ: [f64; 5] = [1.0, 10.0, 100.0, 1_000.0, 10_000.0];
 
 impl Vehicle {
-    /// Checks every vehicle parameter against its physical range (see the module docs).
+    /// Checks every vehicle parameter against its range in [`LIMITS`].
     ///
     /// # Errors
     /// [`DynamicsError::InvalidModel`] naming the first parameter out of range.
     pub fn validate(&self) -> Result<(), DynamicsError> {
-        let mut c1 = range(
-            "vehicle.suspension_damping",
-            self.c1,
-            0.0,
-            1e10,
-            "must be finite, >= 0 and <= 1e10 N s/m",
-        );
-        c1.min_inclusive = true;
-        for r in [
-            range(
-                "vehicle.wheel_mass",
-                self.m_w,
-                1e-3,
-                1e6,
-                "must be finite, > 1e-3 and <= 1e6 kg",
-            ),
-            range(
-                "vehicle.bogie_mass",
-                self.m_b,
-                1e-3,
-                1e7,
-                "must be finite, > 1e-3 and <= 1e7 kg",
-            ),
-            range(
-                "vehicle.suspension_stiffness",
-                self.k1,
-                1.0,
-                1e12,
-                "must be finite, > 1 and <= 1e12 N/m",
-            ),
-            c1,
-            range(
-                "vehicle.wheel_diameter",
-                self.wheel_diameter,
-                1e-2,
-                10.0,
-                "must be finite, > 0.01 and <= 10 m",
-            ),
-        ] {
-            r.check()?;
-        }
-        Ok(())
+        check("vehicle.wheel_mass", self.m_w)?;
+        check("vehicle.bogie_mass", self.m_b)?;
+        check("vehicle.suspension_stiffness", self.k1)?;
+        check("vehicle.suspension_damping", self.c1)?;
+        check("vehicle.wheel_diameter", self.wheel_diameter)
     }
 }
 
 impl RailShear {
-    /// Checks the Timoshenko rail parameters against their physical ranges.
+    /// Checks the Timoshenko parameters against their ranges in [`LIMITS`].
     ///
     /// # Errors
     /// [`DynamicsError::InvalidModel`] naming the first parameter out of range.
     pub fn validate(&self) -> Result<(), DynamicsError> {
-        range(
-            "track.rail_shear_stiffness",
-            self.kappa_ga,
-            1e3,
-            1e13,
-            "must be finite, > 1e3 and <= 1e13 N",
-        )
-        .check()?;
-        range(
-            "track.rail_rotary_inertia",
-            self.rho_i,
-            1e-9,
-            1e3,
-            "must be finite, > 1e-9 and <= 1e3 kg m",
-        )
-        .check()
+        check("track.rail_shear_stiffness", self.kappa_ga)?;
+        check("track.rail_rotary_inertia", self.rho_i)
     }
 }
 
 impl Supports {
-    /// Checks the pad / sleeper / ballast parameters against their physical ranges. The
-    /// dampings must be positive: without damping in the supports the rail receptance is
-    /// infinite at the edges of the track's pass bands.
+    /// Checks the support parameters against their ranges in [`LIMITS`].
     ///
     /// # Errors
     /// [`DynamicsError::InvalidModel`] naming the first parameter out of range.
     pub fn validate(&self) -> Result<(), DynamicsError> {
-        for r in [
-            range(
-                "track.sleeper_spacing",
-                self.spacing,
-                1e-2,
-                10.0,
-                "must be finite, > 0.01 and <= 10 m",
-            ),
-            range(
-                "track.pad_stiffness",
-                self.pad_stiffness,
-                1e3,
-                1e13,
-                "must be finite, > 1e3 and <= 1e13 N/m",
-            ),
-            range(
-                "track.pad_damping",
-                self.pad_damping,
-                1e-3,
-                1e10,
-                "must be finite, > 1e-3 and <= 1e10 N s/m (without damping the rail \
-                 receptance is infinite at the edges of the pass bands)",
-            ),
-            range(
-                "track.sleeper_mass",
-                self.sleeper_mass,
-                1e-2,
-                1e5,
-                "must be finite, > 0.01 and <= 1e5 kg",
-            ),
-            range(
-                "track.ballast_stiffness",
-                self.ballast_stiffness,
-                1e3,
-                1e13,
-                "must be finite, > 1e3 and <= 1e13 N/m",
-            ),
-            range(
-                "track.ballast_damping",
-                self.ballast_damping,
-                1e-3,
-                1e10,
-                "must be finite, > 1e-3 and <= 1e10 N s/m (without damping the rail \
-                 receptance is infinite at the edges of the pass bands)",
-            ),
-        ] {
-            r.check()?;
-        }
-        Ok(())
+        check("track.sleeper_spacing", self.spacing)?;
+        check("track.pad_stiffness", self.pad_stiffness)?;
+        check("track.pad_damping", self.pad_damping)?;
+        check("track.sleeper_mass", self.sleeper_mass)?;
+        check("track.ballast_stiffness", self.ballast_stiffness)?;
+        check("track.ballast_damping", self.ballast_damping)
     }
 }
 
 impl Track {
-    /// Checks every track parameter against its physical range, and that the layered
-    /// models have their supports (see the module docs).
+    /// Checks the track parameters of its model against their ranges in [`LIMITS`].
     ///
     /// # Errors
     /// [`DynamicsError::InvalidModel`] naming the first parameter out of range.
     pub fn validate(&self) -> Result<(), DynamicsError> {
-        for r in [
-            range(
-                "track.contact_stiffness",
-                self.k_h,
-                1e3,
-                1e13,
-                "must be finite, > 1e3 and <= 1e13 N/m",
-            ),
-            range(
-                "track.rail_mass",
-                self.m_r,
-                1e-2,
-                1e5,
-                "must be finite, > 0.01 and <= 1e5 kg/m",
-            ),
-            range(
-                "track.rail_bending_stiffness",
-                self.ei,
-                1.0,
-                1e11,
-                "must be finite, > 1 and <= 1e11 N m^2",
-            ),
-        ] {
-            r.check()?;
-        }
+        check("track.contact_stiffness", self.k_h)?;
+        check("track.rail_mass", self.m_r)?;
+        check("track.rail_bending_stiffness", self.ei)?;
         if self.model.is_layered() {
             let supports = self.supports.ok_or(DynamicsError::InvalidModel {
                 name: "track.supports",
@@ -242,23 +349,8 @@ impl Track {
                 shear.validate()?;
             }
         } else {
-            range(
-                "track.foundation_stiffness",
-                self.k_f,
-                1.0,
-                1e13,
-                "must be finite, > 1 and <= 1e13 N/m^2",
-            )
-            .check()?;
-            range(
-                "track.foundation_damping",
-                self.c_f,
-                1e-3,
-                1e11,
-                "must be finite, > 1e-3 and <= 1e11 N s/m^2 (without foundation damping the \
-                 rail receptance is infinite at the cut-on frequency)",
-            )
-            .check()?;
+            check("track.foundation_stiffness", self.k_f)?;
+            check("track.foundation_damping", self.c_f)?;
         }
         Ok(())
     }

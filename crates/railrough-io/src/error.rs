@@ -186,7 +186,7 @@ pub enum IoError {
     #[error("{origin}no column `{column}` in the header line (found: {}); the first line must name the columns", quote_list(.found))]
     MissingColumn {
         origin: Origin,
-        column: &'static str,
+        column: String,
         found: Vec<String>,
     },
 
@@ -222,7 +222,7 @@ pub enum IoError {
     ShortRow {
         origin: Origin,
         line: u64,
-        column: &'static str,
+        column: String,
         fields: usize,
     },
 
@@ -231,16 +231,29 @@ pub enum IoError {
     InvalidNumber {
         origin: Origin,
         line: u64,
-        column: &'static str,
+        column: String,
         text: String,
     },
 
+    /// A missing value (an empty field, `NA`, `null`) in a column that must hold a number
+    /// on every row (time, position, speed).
+    #[error("{origin}line {line}, column `{column}`: the value is missing; only acceleration columns may have missing values (reported as a fault)")]
+    MissingValue {
+        origin: Origin,
+        line: u64,
+        column: String,
+    },
+
+    /// Column names or channels asked for that cannot be used together.
+    #[error("{origin}the recording's columns: {message}")]
+    InvalidColumns { origin: Origin, message: String },
+
     /// NaN or infinity in a column that must be finite (time, position, speed, roughness).
-    #[error("{origin}line {line}, column `{column}`: {value} is not a finite number; only `accel_mps2` may hold NaN (reported as a fault)")]
+    #[error("{origin}line {line}, column `{column}`: {value} is not a finite number; only acceleration columns may hold NaN or missing values (reported as a fault)")]
     NonFinite {
         origin: Origin,
         line: u64,
-        column: &'static str,
+        column: String,
         value: f64,
     },
 
@@ -309,7 +322,7 @@ pub enum IoError {
     #[error("{origin}column `{column}` has type {found}; recording columns must be float64 (double) or float32 (float)")]
     ColumnType {
         origin: Origin,
-        column: &'static str,
+        column: String,
         found: String,
     },
 
@@ -352,6 +365,8 @@ impl IoError {
             | ShortRow { origin, .. }
             | InvalidNumber { origin, .. }
             | NonFinite { origin, .. }
+            | MissingValue { origin, .. }
+            | InvalidColumns { origin, .. }
             | TimeNotIncreasing { origin, .. }
             | NonUniformSampleRate { origin, .. }
             | PositionNotIncreasing { origin, .. }
@@ -386,6 +401,8 @@ impl IoError {
             | ShortRow { origin, .. }
             | InvalidNumber { origin, .. }
             | NonFinite { origin, .. }
+            | MissingValue { origin, .. }
+            | InvalidColumns { origin, .. }
             | TimeNotIncreasing { origin, .. }
             | NonUniformSampleRate { origin, .. }
             | PositionNotIncreasing { origin, .. }

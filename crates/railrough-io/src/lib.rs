@@ -36,14 +36,14 @@
 //! | --- | --- |
 //! | unreadable or empty file, no header, missing `time_s` / `accel_mps2` | fatal |
 //! | neither `position_m` nor `speed_mps`, and no `--speed` | fatal, says to pass `--speed` |
-//! | a field that is not a number (also an empty field) | fatal: line and column |
-//! | NaN or infinity in `time_s`, `position_m` or `speed_mps` | fatal: line and column |
+//! | a field that is not a number | fatal: line and column |
+//! | a missing value (empty field, `NA`, `null`) or NaN or infinity in `time_s`, `position_m` or `speed_mps` | fatal: line and column |
 //! | time not strictly increasing | fatal: line |
 //! | an interval off the sample interval by more than the jitter tolerance, but not a gap | fatal: line |
 //! | fewer than 2 data rows | fatal |
 //! | the speed never reaches the stop threshold anywhere (the train never moves) | fatal |
 //! | an interval above 1.5 sample intervals (dropout) | [`FaultKind::Gap`]; samples kept |
-//! | NaN, infinity or a magnitude above 1e6 m/s^2 in `accel_mps2` | [`FaultKind::NonFinite`]; kept as read |
+//! | a missing value (empty field, `NA`, `N/A`, `null`, `None`), NaN, infinity or a magnitude above 1e6 m/s^2 in an acceleration column | [`FaultKind::NonFinite`]; NaN or kept as read |
 //! | acceleration stuck at one value for 8+ samples | [`FaultKind::Clipped`] |
 //! | speed (mean over 0.1 s) below 0.5 m/s | [`FaultKind::Stopped`] |
 //! | position below the largest position reached before | [`FaultKind::Reversing`] |
@@ -63,6 +63,15 @@
 //! present). With only `speed_mps`, positions are its trapezoidal integral over time from
 //! [`ReadOptions::initial_position_m`] (default 0 m) at the first sample; with neither, a
 //! constant speed v gives `x0 + v (t - t0)`.
+//!
+//! # Other files: column names, delimiters, channels
+//!
+//! [`ReadOptions::columns`] maps the roles onto the file's own column names (`t`, `x`,
+//! `Beschl. links [m/s^2]`, ...) and lists several acceleration channels, read in one pass:
+//! the first is `accel_mps2` of a chunk or recording, the others `extra_channels`, each with
+//! its own NaN and clipping faults (`extra_faults`). The field delimiter is detected from
+//! the header line (comma, semicolon, tab or `|`) unless [`ReadOptions::delimiter`] names
+//! it; with a delimiter other than the comma, a decimal comma (`0,25`) reads as a point.
 //!
 //! # Streaming
 //!
@@ -113,15 +122,16 @@ pub use measurement::{
 pub use model::{
     check_keys, model_to_toml, optional_number, optional_string, parse_model,
     parse_model_from_table, parse_toml_table, read_model, read_toml_table, required_number,
-    required_positive, track_keys, LAYERED_TRACK_KEYS, MODEL_TABLES, OPTIONAL_VEHICLE_KEYS,
-    TRACK_KEYS, VEHICLE_KEYS,
+    required_positive, track_keys, ModelKey, LAYERED_TRACK_KEYS, MODEL_KEYS, MODEL_TABLES,
+    OPTIONAL_VEHICLE_KEYS, SIMULATION_TABLES, TRACK_KEYS, VEHICLE_KEYS,
 };
 #[cfg(feature = "parquet")]
 pub use parquet::{read_recording_parquet, write_recording_parquet};
 pub use recording::{
-    columns, read_recording, read_recording_from_reader, Chunk, PositionSource, ReadOptions,
-    Recording, RecordingFormat, RecordingReader,
+    columns, read_recording, read_recording_from_reader, Channel, Chunk, ColumnNames,
+    PositionSource, ReadOptions, Recording, RecordingFormat, RecordingReader, MAX_CHANNELS,
 };
+pub use text::Delimiter;
 pub use write::{
     profile_columns, read_profile_csv, read_profile_from_reader, write_profile_csv,
     write_profile_to, write_recording, write_recording_csv,

@@ -154,7 +154,7 @@ fn read_measurement_with<R: Read>(
             let bytes = fields.get(i).ok_or_else(|| IoError::ShortRow {
                 origin: origin.clone(),
                 line,
-                column,
+                column: column.to_string(),
                 fields: Fields::new(text).count(),
             })?;
             let (v, _) = number(bytes, column, line, &origin)?;

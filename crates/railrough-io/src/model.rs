@@ -60,6 +60,67 @@ pub fn track_keys(model: RailModel) -> &'static [&'static str] {
 /// The tables of a model file.
 pub const MODEL_TABLES: &[&str] = &["vehicle", "track"];
 
+/// One key of a model file, for the key list (`railrough keys`). Numeric keys take their
+/// unit and range from the model's range table ([`railrough_dynamics::validate::LIMITS`]),
+/// the one the reader checks against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelKey {
+    /// `vehicle` or `track`.
+    pub table: &'static str,
+    /// The key.
+    pub key: &'static str,
+    /// The track models that take it: `all`, `euler-winkler`, `discrete, two-layer`.
+    pub models: &'static str,
+    /// Whether a file for those models must have it (`required`), or what happens without
+    /// it.
+    pub presence: &'static str,
+    /// What it is.
+    pub meaning: &'static str,
+    /// Unit and allowed values of a key that is not a model parameter (`model`,
+    /// `static_wheel_load`); `None` for the parameters, whose range is in the range table.
+    pub other: Option<(&'static str, &'static str)>,
+}
+
+impl ModelKey {
+    /// The key's unit and allowed values (`> 1e-3 and <= 1e6`, or a list of names).
+    pub fn unit_and_range(&self) -> (&'static str, String) {
+        if let Some((unit, range)) = self.other {
+            return (unit, range.to_string());
+        }
+        let name = format!("{}.{}", self.table, self.key);
+        match railrough_dynamics::validate::limit(&name) {
+            Some(l) => (l.unit, l.range_text()),
+            None => ("", String::new()),
+        }
+    }
+}
+
+#[rustfmt::skip]
+/// Every key a model file may hold, in file order: the `[vehicle]` table, then `[track]`
+/// for the Euler-Winkler track, then the keys of the layered tracks.
+pub const MODEL_KEYS: &[ModelKey] = &[
+    ModelKey { table: "vehicle", key: "wheel_mass", models: "all", presence: "required", meaning: "unsprung mass per wheel", other: None },
+    ModelKey { table: "vehicle", key: "bogie_mass", models: "all", presence: "required", meaning: "sprung mass above the primary suspension, per wheel", other: None },
+    ModelKey { table: "vehicle", key: "suspension_stiffness", models: "all", presence: "required", meaning: "primary suspension stiffness", other: None },
+    ModelKey { table: "vehicle", key: "suspension_damping", models: "all", presence: "required", meaning: "primary suspension damping", other: None },
+    ModelKey { table: "vehicle", key: "wheel_diameter", models: "all", presence: "required", meaning: "wheel diameter (the circumference pi d is the revolution of `separate`)", other: None },
+    ModelKey { table: "vehicle", key: "static_wheel_load", models: "all", presence: "optional, default 0", meaning: "static wheel load; used by the simulator only (sleeper-passing excitation), ignored by analysis", other: Some(("N", ">= 0")) },
+    ModelKey { table: "track", key: "model", models: "all", presence: "optional, default euler-winkler", meaning: "the rail model", other: Some(("", "euler-winkler, discrete, two-layer")) },
+    ModelKey { table: "track", key: "contact_stiffness", models: "all", presence: "required", meaning: "linearised wheel-rail contact stiffness", other: None },
+    ModelKey { table: "track", key: "rail_mass", models: "all", presence: "required", meaning: "rail mass per metre", other: None },
+    ModelKey { table: "track", key: "rail_bending_stiffness", models: "all", presence: "required", meaning: "rail bending stiffness E I", other: None },
+    ModelKey { table: "track", key: "foundation_stiffness", models: "euler-winkler", presence: "required", meaning: "foundation stiffness per metre of rail", other: None },
+    ModelKey { table: "track", key: "foundation_damping", models: "euler-winkler", presence: "required", meaning: "foundation damping per metre of rail", other: None },
+    ModelKey { table: "track", key: "rail_shear_stiffness", models: "discrete, two-layer", presence: "optional, with rail_rotary_inertia: Timoshenko rail", meaning: "rail shear stiffness kappa G A", other: None },
+    ModelKey { table: "track", key: "rail_rotary_inertia", models: "discrete, two-layer", presence: "optional, with rail_shear_stiffness", meaning: "rail rotary inertia rho I per metre", other: None },
+    ModelKey { table: "track", key: "sleeper_spacing", models: "discrete, two-layer", presence: "required", meaning: "sleeper spacing", other: None },
+    ModelKey { table: "track", key: "pad_stiffness", models: "discrete, two-layer", presence: "required", meaning: "rail pad stiffness per rail seat", other: None },
+    ModelKey { table: "track", key: "pad_damping", models: "discrete, two-layer", presence: "required", meaning: "rail pad damping per rail seat", other: None },
+    ModelKey { table: "track", key: "sleeper_mass", models: "discrete, two-layer", presence: "required", meaning: "sleeper mass per rail seat (half a sleeper)", other: None },
+    ModelKey { table: "track", key: "ballast_stiffness", models: "discrete, two-layer", presence: "required", meaning: "ballast stiffness per rail seat", other: None },
+    ModelKey { table: "track", key: "ballast_damping", models: "discrete, two-layer", presence: "required", meaning: "ballast damping per rail seat", other: None },
+];
+
 /// Allowed range of a model number.
 #[derive(Clone, Copy)]
 enum Range {
@@ -82,18 +143,24 @@ pub fn read_model(path: &Path) -> Result<Model, IoError> {
 
 /// Parses and validates model-file text.
 ///
-/// Only the `[vehicle]` and `[track]` tables and their keys (see [`VEHICLE_KEYS`],
-/// [`TRACK_KEYS`]) are allowed. Integers are accepted where numbers are expected.
+/// The `[vehicle]` and `[track]` tables and their keys (see [`VEHICLE_KEYS`],
+/// [`TRACK_KEYS`]) are checked; other tables are errors, except those of a simulation file. Integers are accepted where numbers are expected.
 ///
 /// Ranges: masses, stiffnesses and the wheel diameter must be positive and finite;
 /// suspension damping must be zero or positive and finite (an undamped primary suspension
 /// is physical); foundation damping must be positive and finite, because with none the rail
 /// receptance of the Euler-Winkler beam is infinite at the cut-on frequency
 /// sqrt(k_f / m_r).
+///
+/// A simulation file serves as a model file: its other tables ([`SIMULATION_TABLES`]) are
+/// allowed and not read here (`railrough simulate` checks them).
 pub fn parse_model(text: &str) -> Result<Model, IoError> {
     let table = parse_toml_table(text)?;
-    parse_model_from_table(&table, &[])
+    parse_model_from_table(&table, SIMULATION_TABLES)
 }
+
+/// The tables a simulation file holds besides `[vehicle]` and `[track]`.
+pub const SIMULATION_TABLES: &[&str] = &["run", "roughness", "contact", "simulator"];
 
 /// Parses TOML text into a table, turning a syntax error into [`IoError::TomlSyntax`] with a
 /// 1-based line and column.

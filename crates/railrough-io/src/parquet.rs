@@ -41,20 +41,14 @@ use parquet::arrow::ProjectionMask;
 use crate::error::{IoError, Origin};
 use crate::recording::{
     columns, find_column, non_finite, RawRow, ReadOptions, Recording, RecordingReader, RowSource,
+    MAX_EXTRA, SLOTS,
 };
 use crate::text::parse_number;
+use crate::text::Delimiter;
 
 /// Rows per record batch: about what one CSV block holds, so both formats need the same
 /// memory.
 const BATCH_ROWS: usize = 1 << 15;
-
-/// The used columns in the order the CSV reader checks a row's fields.
-const USED: [&str; 4] = [
-    columns::TIME,
-    columns::ACCEL,
-    columns::POSITION,
-    columns::SPEED,
-];
 
 /// Rows per row group written by [`write_recording_parquet`]: 1 Mi rows (24 MiB of three
 /// float64 columns), pyarrow's default.
@@ -168,8 +162,12 @@ impl RecordingReader<File> {
             .map(|f| f.name().trim().to_string())
             .collect();
         let mut roots = Vec::new();
-        let mut single = [false; 4];
-        for (slot, name) in USED.into_iter().enumerate() {
+        let mut single = [false; SLOTS];
+        let names = opts.columns.slot_names();
+        for (slot, name) in names.iter().enumerate() {
+            if name.is_empty() {
+                continue;
+            }
             let Some(i) = find_column(&header, name, &origin)? else {
                 continue;
             };
@@ -179,12 +177,14 @@ impl RecordingReader<File> {
                 other => {
                     return Err(IoError::ColumnType {
                         origin,
-                        column: name,
+                        column: name.clone(),
                         found: other.to_string(),
                     })
                 }
             };
-            roots.push(i);
+            if !roots.contains(&i) {
+                roots.push(i);
+            }
         }
         let mask = ProjectionMask::roots(builder.parquet_schema(), roots);
         let reader = catch_panic(|| {
@@ -209,10 +209,12 @@ impl RecordingReader<File> {
             time_single: single[0],
             t_res_exp: i32::MAX,
             done: false,
+            names,
         };
         RecordingReader::from_source(
             RowSource::Parquet(Box::new(batches)),
             header,
+            Delimiter::Comma,
             origin,
             opts,
             time_eps,
@@ -270,6 +272,9 @@ pub(crate) struct BatchRows {
     /// exponent of the last digit.
     t_res_exp: i32,
     done: bool,
+    /// The column of each slot (time, first channel, position, speed, extra channels),
+    /// empty for none.
+    names: Vec<String>,
 }
 
 /// One column of a batch as f64 values, and the array when it has nulls.
@@ -329,18 +334,24 @@ impl BatchRows {
             }
             Some(Ok(batch)) => batch,
         };
-        let cols: Vec<Option<Values>> = USED.iter().map(|n| Values::of(&batch, n)).collect();
+        let cols: Vec<Option<Values>> = self
+            .names
+            .iter()
+            .map(|n| (!n.is_empty()).then(|| Values::of(&batch, n)).flatten())
+            .collect();
         let n = batch.num_rows();
         let mut rows = Vec::with_capacity(n);
         for i in 0..n {
             let line = self.rows + i as u64 + 2;
             // Checked in the CSV reader's order: each used column's field, then finiteness
             // of time, position and speed.
-            let mut values = [f64::NAN; 4];
+            let mut values = [f64::NAN; SLOTS];
             for (slot, col) in cols.iter().enumerate() {
                 let Some(col) = col else { continue };
                 match col.get(i) {
                     Some(v) => values[slot] = v,
+                    // A null acceleration is a missing sample, NaN as in CSV.
+                    None if slot == 1 || slot >= 4 => {}
                     None => {
                         self.done = true;
                         return Ok(Some((
@@ -348,7 +359,7 @@ impl BatchRows {
                             Some(IoError::InvalidNumber {
                                 origin: origin.clone(),
                                 line,
-                                column: USED[slot],
+                                column: self.names[slot].clone(),
                                 text: "null".to_string(),
                             }),
                         )));
@@ -358,11 +369,13 @@ impl BatchRows {
             for slot in [0, 2, 3] {
                 if cols[slot].is_some() && !values[slot].is_finite() {
                     self.done = true;
-                    let e = non_finite(origin, line, USED[slot], values[slot]);
+                    let e = non_finite(origin, line, &self.names[slot], values[slot]);
                     return Ok(Some((rows, Some(e))));
                 }
             }
-            let [t, a, x, v] = values;
+            let [t, a, x, v] = [values[0], values[1], values[2], values[3]];
+            let mut extra = [f64::NAN; MAX_EXTRA];
+            extra.copy_from_slice(&values[4..]);
             self.note_resolution(t);
             rows.push(RawRow {
                 line,
@@ -371,6 +384,7 @@ impl BatchRows {
                 a,
                 x,
                 v,
+                extra,
             });
         }
         self.rows += n as u64;

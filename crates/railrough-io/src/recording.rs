@@ -11,8 +11,8 @@ use std::path::Path;
 use crate::error::{IoError, Origin};
 use crate::faults::{sort_faults, Fault, FaultOptions, FaultScanner};
 use crate::text::{
-    is_skipped, number_field, parse_number, skip_field, split_lines, BlockLines, Fields, LineError,
-    LineReader,
+    is_missing, is_skipped, number_field, parse_decimal_comma, parse_number, skip_field,
+    split_lines, with_delimiter, BlockLines, Delimiter, Fields, LineError, LineReader,
 };
 use rayon::prelude::*;
 
@@ -26,6 +26,137 @@ pub mod columns {
     pub const POSITION: &str = "position_m";
     /// Vehicle speed, m/s.
     pub const SPEED: &str = "speed_mps";
+}
+
+/// The most acceleration channels one reader returns (the first and up to 7 more).
+pub const MAX_CHANNELS: usize = 8;
+
+/// Extra channels a row carries beside the first.
+pub(crate) const MAX_EXTRA: usize = MAX_CHANNELS - 1;
+
+/// One acceleration channel to read: the file's column and the label it goes by in results
+/// (`left`, `right`, `axle2`, ...).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Channel {
+    /// Label in results; the column name when none is given.
+    pub label: String,
+    /// Column name in the file's header.
+    pub column: String,
+}
+
+impl Channel {
+    /// A channel from `label=column` or a bare `column` (then labelled by its column).
+    pub fn parse(spec: &str) -> Channel {
+        match spec.split_once('=') {
+            Some((label, column)) if !label.trim().is_empty() && !column.trim().is_empty() => {
+                Channel {
+                    label: label.trim().to_string(),
+                    column: column.trim().to_string(),
+                }
+            }
+            _ => Channel {
+                label: spec.trim().to_string(),
+                column: spec.trim().to_string(),
+            },
+        }
+    }
+}
+
+/// Which columns of the file hold what, for files that do not use railrough's names.
+/// `None` (the default) is the standard name ([`columns`]); a name given here must be in
+/// the file, while the standard `position_m` and `speed_mps` may be absent.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ColumnNames {
+    /// Sample time, s.
+    pub time: Option<String>,
+    /// Acceleration channels, m/s^2, in order; empty: the one column `accel_mps2`. The
+    /// first is [`Chunk::accel_mps2`], the others [`Chunk::extra_channels`].
+    pub accel: Vec<Channel>,
+    /// Track position, m.
+    pub position: Option<String>,
+    /// Vehicle speed, m/s.
+    pub speed: Option<String>,
+}
+
+impl ColumnNames {
+    /// The time column's name.
+    pub fn time_name(&self) -> &str {
+        self.time.as_deref().unwrap_or(columns::TIME)
+    }
+
+    /// The position column's name.
+    pub fn position_name(&self) -> &str {
+        self.position.as_deref().unwrap_or(columns::POSITION)
+    }
+
+    /// The speed column's name.
+    pub fn speed_name(&self) -> &str {
+        self.speed.as_deref().unwrap_or(columns::SPEED)
+    }
+
+    /// The acceleration channels to read (the standard one when none was named).
+    pub fn channels(&self) -> Vec<Channel> {
+        if self.accel.is_empty() {
+            vec![Channel {
+                label: columns::ACCEL.to_string(),
+                column: columns::ACCEL.to_string(),
+            }]
+        } else {
+            self.accel.clone()
+        }
+    }
+
+    /// The column name of each slot of a row: time, first channel, position, speed, the
+    /// extra channels; empty past the channels read.
+    pub(crate) fn slot_names(&self) -> Vec<String> {
+        let channels = self.channels();
+        let mut names = vec![String::new(); SLOTS];
+        names[0] = self.time_name().to_string();
+        names[1] = channels[0].column.clone();
+        names[2] = self.position_name().to_string();
+        names[3] = self.speed_name().to_string();
+        for (k, c) in channels.iter().skip(1).take(MAX_EXTRA).enumerate() {
+            names[4 + k] = c.column.clone();
+        }
+        names
+    }
+
+    /// Checks the names: none empty, at most [`MAX_CHANNELS`] channels, labels distinct.
+    pub fn validate(&self) -> Result<(), IoError> {
+        let bad = |what: &str, why: &str| {
+            Err(IoError::InvalidColumns {
+                origin: Origin::default(),
+                message: format!("{what}: {why}"),
+            })
+        };
+        for (what, name) in [
+            ("time column", &self.time),
+            ("position column", &self.position),
+            ("speed column", &self.speed),
+        ] {
+            if name.as_deref().is_some_and(|n| n.trim().is_empty()) {
+                return bad(what, "the name is empty");
+            }
+        }
+        if self.accel.len() > MAX_CHANNELS {
+            return bad(
+                "acceleration columns",
+                &format!("{} given, at most {MAX_CHANNELS}", self.accel.len()),
+            );
+        }
+        for (k, c) in self.accel.iter().enumerate() {
+            if c.column.trim().is_empty() || c.label.trim().is_empty() {
+                return bad("acceleration column", "the name or label is empty");
+            }
+            if self.accel[..k].iter().any(|o| o.label == c.label) {
+                return bad(
+                    "acceleration columns",
+                    &format!("the label `{}` is given twice", c.label),
+                );
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Where the positions of a recording come from.
@@ -56,6 +187,11 @@ pub struct ReadOptions {
     pub jitter_tolerance: f64,
     /// Fault thresholds (gaps, clipping, stops).
     pub faults: FaultOptions,
+    /// Column names, for files that do not use the standard ones.
+    pub columns: ColumnNames,
+    /// The CSV field delimiter; `None`: detected from the header line (comma, semicolon,
+    /// tab or `|`, whichever occurs most often there).
+    pub delimiter: Option<Delimiter>,
 }
 
 impl Default for ReadOptions {
@@ -65,6 +201,8 @@ impl Default for ReadOptions {
             initial_position_m: 0.0,
             jitter_tolerance: 1e-3,
             faults: FaultOptions::default(),
+            columns: ColumnNames::default(),
+            delimiter: None,
         }
     }
 }
@@ -103,6 +241,7 @@ impl ReadOptions {
                 allowed: ">= 0 and finite",
             });
         }
+        self.columns.validate()?;
         self.faults.validate()
     }
 }
@@ -126,8 +265,17 @@ pub struct Recording {
     /// The `speed_mps` column, m/s, when the file has one (also when positions come from
     /// `position_m`); `None` otherwise, also for [`PositionSource::ConstantSpeed`].
     pub speed_mps: Option<Vec<f64>>,
-    /// Faults found while reading, ordered by start index.
+    /// Faults found while reading, ordered by start index (with the first acceleration
+    /// channel).
     pub faults: Vec<Fault>,
+    /// Labels of the acceleration channels read, the first one's first.
+    pub channel_labels: Vec<String>,
+    /// The acceleration channels after the first, m/s^2, in the order of
+    /// [`ColumnNames::accel`]; empty when one channel was read.
+    pub extra_channels: Vec<Vec<f64>>,
+    /// Faults of each extra channel (the time and position faults, which every channel
+    /// shares, and the channel's own NaN and clipping runs), ordered by start index.
+    pub extra_faults: Vec<Vec<Fault>>,
 }
 
 impl Recording {
@@ -171,6 +319,11 @@ pub struct Chunk {
     /// delivered, in this chunk or an earlier one; rows from here on may still turn out to
     /// be inside a fault. Equal to the number of rows read in the last chunk.
     pub settled_end: usize,
+    /// The acceleration channels after the first, m/s^2 (see [`Recording::extra_channels`]).
+    pub extra_channels: Vec<Vec<f64>>,
+    /// Faults of each extra channel, delivered as [`Chunk::faults`] are; `settled_end`
+    /// holds for them too.
+    pub extra_faults: Vec<Vec<Fault>>,
 }
 
 impl Chunk {
@@ -244,23 +397,83 @@ const CALIBRATION_INTERVALS: usize = 1024;
 /// Marks a column the reader does not use.
 const NO_SLOT: u8 = u8::MAX;
 
-/// Column names by slot, the order of values in a row.
-const SLOT_NAMES: [&str; 4] = [
-    columns::TIME,
-    columns::ACCEL,
-    columns::POSITION,
-    columns::SPEED,
-];
+/// Slots of a row's values: time, the first acceleration, position, speed, then the extra
+/// acceleration channels.
+pub(crate) const SLOTS: usize = 4 + MAX_EXTRA;
 
 #[derive(Debug, Clone)]
-struct Columns {
-    time: usize,
-    accel: usize,
-    position: Option<usize>,
-    speed: Option<usize>,
+pub(crate) struct Columns {
+    pub(crate) position: Option<usize>,
+    pub(crate) speed: Option<usize>,
+    /// Columns of the extra acceleration channels.
+    pub(crate) extra: Vec<usize>,
     /// The slot of every column up to the last one used (fields after it are not looked
     /// at), or [`NO_SLOT`].
     slots: Vec<u8>,
+    /// The file's name of each slot's column (for messages).
+    pub(crate) names: Vec<String>,
+    /// Labels of the acceleration channels.
+    labels: Vec<String>,
+    delimiter: Delimiter,
+}
+
+impl Columns {
+    /// Finds the columns `names` asks for in `header`.
+    pub(crate) fn find(
+        header: &[String],
+        names: &ColumnNames,
+        delimiter: Delimiter,
+        origin: &Origin,
+    ) -> Result<Columns, IoError> {
+        let required = |name: &str| {
+            find_column(header, name, origin)?.ok_or_else(|| missing(name, header, origin))
+        };
+        let optional = |name: &str, named: bool| {
+            if named {
+                required(name).map(Some)
+            } else {
+                find_column(header, name, origin)
+            }
+        };
+        let channels = names.channels();
+        let time = required(names.time_name())?;
+        let accel = required(&channels[0].column)?;
+        let position = optional(names.position_name(), names.position.is_some())?;
+        let speed = optional(names.speed_name(), names.speed.is_some())?;
+        let extra = channels[1..]
+            .iter()
+            .map(|c| required(&c.column))
+            .collect::<Result<Vec<_>, _>>()?;
+        let slot_names = names.slot_names();
+        let mut used: Vec<(usize, usize)> = vec![(0, time), (1, accel)];
+        used.extend(position.map(|i| (2, i)));
+        used.extend(speed.map(|i| (3, i)));
+        used.extend(extra.iter().enumerate().map(|(k, &i)| (4 + k, i)));
+        for (k, &(_, i)) in used.iter().enumerate() {
+            if let Some(&(_, _)) = used[..k].iter().find(|&&(_, j)| j == i) {
+                return Err(IoError::InvalidColumns {
+                    origin: origin.clone(),
+                    message: format!(
+                        "column `{}` is asked for twice (as two of time, acceleration, position, speed)",
+                        header[i]
+                    ),
+                });
+            }
+        }
+        let mut slots = vec![NO_SLOT; 1 + used.iter().map(|&(_, i)| i).max().unwrap_or(0)];
+        for &(slot, i) in &used {
+            slots[i] = slot as u8;
+        }
+        Ok(Columns {
+            position,
+            speed,
+            extra,
+            slots,
+            names: slot_names,
+            labels: channels.into_iter().map(|c| c.label).collect(),
+            delimiter,
+        })
+    }
 }
 
 /// One data row as a format reads it, before the checks that span rows.
@@ -276,6 +489,8 @@ pub(crate) struct RawRow {
     pub(crate) x: f64,
     /// Speed, NaN without a speed column.
     pub(crate) v: f64,
+    /// The extra acceleration channels (NaN past the ones read).
+    pub(crate) extra: [f64; MAX_EXTRA],
 }
 
 /// Where rows come from.
@@ -307,13 +522,15 @@ struct Previous {
 /// plus what is parsed ahead: 1 MiB of input (about 20 000 rows), and at the start at
 /// least 1025 rows to find the sample rate.
 ///
-/// Format: a header line naming the columns, then one row per sample, comma-separated.
-/// Columns are found by name (`time_s`, `accel_mps2`, `position_m`, `speed_mps`); other
-/// columns are ignored; whitespace around fields and names, blank lines, `#` comment lines,
+/// Format: a header line naming the columns, then one row per sample, comma-, semicolon-,
+/// tab- or `|`-separated (see [`ReadOptions::delimiter`]). Columns are found by name
+/// (`time_s`, `accel_mps2`, `position_m`, `speed_mps`, or the names of
+/// [`ReadOptions::columns`]); other columns are ignored; whitespace around fields and names, blank lines, `#` comment lines,
 /// `\n`, `\r\n` or `\r` line ends and a UTF-8 byte-order mark are tolerated. Fields may be
 /// double-quoted (a text column may then hold commas) but may not span lines. Numbers are
 /// what Rust's `f64` parser accepts (`1.5`, `-2e-3`, `NaN`, `inf`), read to the same bits;
-/// an empty field is an error, not a missing value. Lines are parsed in parallel blocks on
+/// an empty field, `NA`, `N/A`, `null` or `None` is a missing value: NaN (a missing sample)
+/// in an acceleration column, an error elsewhere. Lines are parsed in parallel blocks on
 /// the rayon thread pool, then checked in order, so errors are those of a line-by-line read.
 ///
 /// Which conditions are fatal and which are faults is listed in the crate docs. After an
@@ -342,6 +559,8 @@ pub struct RecordingReader<R: Read> {
     max_x: f64,
     index: usize,
     scanner: FaultScanner,
+    /// One scanner per extra channel, for its own NaN and clipping runs.
+    extra_scanners: Vec<FaultScanner>,
     eof: bool,
     finished: bool,
     deferred: Option<IoError>,
@@ -390,8 +609,15 @@ impl<R: Read> RecordingReader<R> {
     ) -> Result<RecordingReader<R>, IoError> {
         opts.validate()?;
         let mut lines = LineReader::new(reader);
-        let header = read_header(&mut lines, &origin)?;
-        RecordingReader::from_source(RowSource::Csv(lines), header, origin, opts, f64::EPSILON)
+        let (header, delimiter) = read_header_with(&mut lines, &origin, opts.delimiter)?;
+        RecordingReader::from_source(
+            RowSource::Csv(lines),
+            header,
+            delimiter,
+            origin,
+            opts,
+            f64::EPSILON,
+        )
     }
 
     /// The checks and state shared by every format: columns by name, where positions come
@@ -400,27 +626,12 @@ impl<R: Read> RecordingReader<R> {
     pub(crate) fn from_source(
         rows: RowSource<R>,
         header: Vec<String>,
+        delimiter: Delimiter,
         origin: Origin,
         opts: &ReadOptions,
         time_eps: f64,
     ) -> Result<RecordingReader<R>, IoError> {
-        let find = |name: &'static str| find_column(&header, name, &origin);
-        let cols = Columns {
-            time: find(columns::TIME)?.ok_or_else(|| missing(columns::TIME, &header, &origin))?,
-            accel: find(columns::ACCEL)?
-                .ok_or_else(|| missing(columns::ACCEL, &header, &origin))?,
-            position: find(columns::POSITION)?,
-            speed: find(columns::SPEED)?,
-            slots: Vec::new(),
-        };
-        let used = [Some(cols.time), Some(cols.accel), cols.position, cols.speed];
-        let mut slots = vec![NO_SLOT; 1 + used.iter().flatten().max().copied().unwrap_or(0)];
-        for (slot, index) in used.iter().enumerate() {
-            if let Some(i) = index {
-                slots[*i] = slot as u8;
-            }
-        }
-        let cols = Columns { slots, ..cols };
+        let cols = Columns::find(&header, &opts.columns, delimiter, &origin)?;
         let source = if cols.position.is_some() {
             PositionSource::Column
         } else if cols.speed.is_some() {
@@ -456,6 +667,7 @@ impl<R: Read> RecordingReader<R> {
             // Replaced once the sample interval is known; the interval here only has to be
             // valid.
             scanner: FaultScanner::new(1.0, opts.faults.clone())?,
+            extra_scanners: Vec::new(),
             eof: false,
             finished: false,
             deferred: None,
@@ -478,6 +690,9 @@ impl<R: Read> RecordingReader<R> {
         }
         reader.dt = calibrate_interval(&reader.pending, opts.jitter_tolerance);
         reader.scanner = FaultScanner::new(reader.dt, opts.faults.clone())?;
+        reader.extra_scanners = (0..reader.cols.extra.len())
+            .map(|_| FaultScanner::new(reader.dt, opts.faults.clone()))
+            .collect::<Result<_, _>>()?;
         Ok(reader)
     }
 
@@ -505,6 +720,16 @@ impl<R: Read> RecordingReader<R> {
     /// The header's column names, trimmed.
     pub fn header(&self) -> &[String] {
         &self.header
+    }
+
+    /// Labels of the acceleration channels, the first ([`Chunk::accel_mps2`]) first.
+    pub fn channel_labels(&self) -> &[String] {
+        &self.cols.labels
+    }
+
+    /// The CSV field delimiter (detected or given; comma for Parquet).
+    pub fn delimiter(&self) -> Delimiter {
+        self.cols.delimiter
     }
 
     /// Rows handed out so far.
@@ -543,6 +768,8 @@ impl<R: Read> RecordingReader<R> {
                 .map(|_| Vec::with_capacity(max_rows.min(1 << 16))),
             faults: Vec::new(),
             settled_end: 0,
+            extra_channels: vec![Vec::with_capacity(max_rows.min(1 << 16)); self.cols.extra.len()],
+            extra_faults: vec![Vec::new(); self.cols.extra.len()],
         };
         match self.fill(&mut chunk, max_rows) {
             Ok(()) => Ok(Some(chunk)),
@@ -563,6 +790,9 @@ impl<R: Read> RecordingReader<R> {
             position_source: self.source,
             speed_mps: self.cols.speed.map(|_| Vec::new()),
             faults: Vec::new(),
+            channel_labels: self.cols.labels.clone(),
+            extra_channels: vec![Vec::new(); self.cols.extra.len()],
+            extra_faults: vec![Vec::new(); self.cols.extra.len()],
         };
         while let Some(chunk) = self.next_chunk(1 << 16)? {
             rec.time_s.extend_from_slice(&chunk.time_s);
@@ -572,8 +802,17 @@ impl<R: Read> RecordingReader<R> {
                 all.extend_from_slice(part);
             }
             rec.faults.extend(chunk.faults);
+            for (all, part) in rec.extra_channels.iter_mut().zip(&chunk.extra_channels) {
+                all.extend_from_slice(part);
+            }
+            for (all, part) in rec.extra_faults.iter_mut().zip(chunk.extra_faults) {
+                all.extend(part);
+            }
         }
         sort_faults(&mut rec.faults);
+        for faults in &mut rec.extra_faults {
+            sort_faults(faults);
+        }
         Ok(rec)
     }
 
@@ -602,10 +841,17 @@ impl<R: Read> RecordingReader<R> {
             }
         }
         chunk.faults = self.scanner.take_faults();
+        for (faults, scanner) in chunk.extra_faults.iter_mut().zip(&mut self.extra_scanners) {
+            *faults = scanner.take_faults();
+        }
         if self.eof && self.pending.is_empty() {
             self.finished = true;
             chunk.faults.extend(self.scanner.finish());
             sort_faults(&mut chunk.faults);
+            for (faults, scanner) in chunk.extra_faults.iter_mut().zip(&mut self.extra_scanners) {
+                faults.extend(scanner.finish());
+                sort_faults(faults);
+            }
             chunk.settled_end = self.index;
             if !self.scanner.has_moved() {
                 let last_t = self.prev.map_or(self.t0, |p| p.t);
@@ -628,7 +874,11 @@ impl<R: Read> RecordingReader<R> {
                 });
             }
         } else {
-            chunk.settled_end = self.scanner.settled_end();
+            chunk.settled_end = self
+                .extra_scanners
+                .iter()
+                .map(FaultScanner::settled_end)
+                .fold(self.scanner.settled_end(), usize::min);
         }
         Ok(())
     }
@@ -682,6 +932,15 @@ impl<R: Read> RecordingReader<R> {
         }
         self.max_x = self.max_x.max(x);
         self.scanner.push(raw.t, raw.a, x);
+        for (k, (scanner, values)) in self
+            .extra_scanners
+            .iter_mut()
+            .zip(&mut chunk.extra_channels)
+            .enumerate()
+        {
+            scanner.push(raw.t, raw.extra[k], x);
+            values.push(raw.extra[k]);
+        }
         chunk.time_s.push(raw.t);
         chunk.accel_mps2.push(raw.a);
         chunk.position_m.push(x);
@@ -746,9 +1005,15 @@ impl<R: Read> RecordingReader<R> {
         };
         let pieces = split_lines(block, parts);
         let parsed: Vec<Piece> = if pieces.len() > 1 {
-            pieces.par_iter().map(|p| parse_piece(p, cols)).collect()
+            pieces
+                .par_iter()
+                .map(|p| with_delimiter!(cols.delimiter, parse_piece(p, cols)))
+                .collect()
         } else {
-            pieces.iter().map(|p| parse_piece(p, cols)).collect()
+            pieces
+                .iter()
+                .map(|p| with_delimiter!(cols.delimiter, parse_piece(p, cols)))
+                .collect()
         };
         let mut offset = first_line - 1;
         for piece in parsed {
@@ -759,7 +1024,7 @@ impl<R: Read> RecordingReader<R> {
                 }
             }
             if let Some(e) = piece.error {
-                self.raw_error = Some(e.into_error(&self.origin, offset));
+                self.raw_error = Some(e.into_error(&self.origin, offset, &self.cols));
                 return Ok(true);
             }
             offset += piece.lines;
@@ -814,29 +1079,38 @@ enum RowError {
         slot: usize,
         value: f64,
     },
+    Missing {
+        line: u64,
+        slot: usize,
+    },
 }
 
 impl RowError {
-    fn into_error(self, origin: &Origin, line_offset: u64) -> IoError {
+    fn into_error(self, origin: &Origin, line_offset: u64, cols: &Columns) -> IoError {
         let origin = origin.clone();
         match self {
             RowError::Invalid { line, slot, text } => IoError::InvalidNumber {
                 origin,
                 line: line + line_offset,
-                column: SLOT_NAMES[slot],
+                column: cols.names[slot].clone(),
                 text,
             },
             RowError::Short { line, slot, fields } => IoError::ShortRow {
                 origin,
                 line: line + line_offset,
-                column: SLOT_NAMES[slot],
+                column: cols.names[slot].clone(),
                 fields,
             },
             RowError::NonFinite { line, slot, value } => IoError::NonFinite {
                 origin,
                 line: line + line_offset,
-                column: SLOT_NAMES[slot],
+                column: cols.names[slot].clone(),
                 value,
+            },
+            RowError::Missing { line, slot } => IoError::MissingValue {
+                origin,
+                line: line + line_offset,
+                column: cols.names[slot].clone(),
             },
         }
     }
@@ -850,7 +1124,7 @@ struct Piece {
     error: Option<RowError>,
 }
 
-fn parse_piece(piece: &[u8], cols: &Columns) -> Piece {
+fn parse_piece<const D: u8>(piece: &[u8], cols: &Columns) -> Piece {
     let mut rows = Vec::with_capacity(piece.len() / 24);
     let mut lines = 0;
     for text in BlockLines::new(piece) {
@@ -858,7 +1132,7 @@ fn parse_piece(piece: &[u8], cols: &Columns) -> Piece {
         if is_skipped(text) {
             continue;
         }
-        match parse_row(text, lines, cols) {
+        match parse_row::<D>(text, lines, cols) {
             Ok(row) => rows.push(row),
             Err(error) => {
                 return Piece {
@@ -876,28 +1150,47 @@ fn parse_piece(piece: &[u8], cols: &Columns) -> Piece {
     }
 }
 
-/// One data line: the used columns parsed, time, position and speed checked finite.
-fn parse_row(text: &[u8], line: u64, cols: &Columns) -> Result<RawRow, RowError> {
-    // Values by slot: time, acceleration, position, speed.
-    let mut values = [None::<(f64, i32)>; 4];
+/// One data line: the used columns parsed, time, position and speed checked finite. A
+/// missing value (an empty field, `NA`, ...) in an acceleration column reads as NaN, a
+/// missing sample; elsewhere it is an error. With a delimiter other than the comma, a
+/// number with a decimal comma (`0,25`) is read as one with a point.
+fn parse_row<const D: u8>(text: &[u8], line: u64, cols: &Columns) -> Result<RawRow, RowError> {
+    // Values by slot: time, acceleration, position, speed, extra channels.
+    let mut values = [None::<(f64, i32)>; SLOTS];
     let mut at = Some(0);
     for &slot in &cols.slots {
         let Some(i) = at else { break };
         if slot == NO_SLOT {
-            at = skip_field(text, i);
+            at = skip_field::<D>(text, i);
             continue;
         }
-        match number_field(text, i) {
+        let slot = usize::from(slot);
+        match number_field::<D>(text, i) {
             Ok((value, next)) => {
-                values[usize::from(slot)] = Some(value);
+                values[slot] = Some(value);
                 at = next;
             }
             Err(field) => {
-                return Err(RowError::Invalid {
-                    line,
-                    slot: usize::from(slot),
-                    text: shorten(&String::from_utf8_lossy(field)),
-                })
+                let value = if is_missing(field) {
+                    if slot == 1 || slot >= 4 {
+                        (f64::NAN, 0)
+                    } else {
+                        return Err(RowError::Missing { line, slot });
+                    }
+                } else {
+                    match (D != b',').then(|| parse_decimal_comma(field)).flatten() {
+                        Some(value) => value,
+                        None => {
+                            return Err(RowError::Invalid {
+                                line,
+                                slot,
+                                text: shorten(&String::from_utf8_lossy(field)),
+                            })
+                        }
+                    }
+                };
+                values[slot] = Some(value);
+                at = skip_field::<D>(text, i);
             }
         }
     }
@@ -909,7 +1202,7 @@ fn parse_row(text: &[u8], line: u64, cols: &Columns) -> Result<RawRow, RowError>
         None => Err(RowError::Short {
             line,
             slot,
-            fields: Fields::new(text).count(),
+            fields: Fields::with_delimiter(text, cols.delimiter).count(),
         }),
     };
     let (t, t_res_exp) = get(0, true)?;
@@ -922,6 +1215,10 @@ fn parse_row(text: &[u8], line: u64, cols: &Columns) -> Result<RawRow, RowError>
         Some(_) => get(3, true)?.0,
         None => f64::NAN,
     };
+    let mut extra = [f64::NAN; MAX_EXTRA];
+    for (k, value) in extra.iter_mut().take(cols.extra.len()).enumerate() {
+        *value = get(4 + k, false)?.0;
+    }
     Ok(RawRow {
         line,
         t,
@@ -929,6 +1226,7 @@ fn parse_row(text: &[u8], line: u64, cols: &Columns) -> Result<RawRow, RowError>
         a,
         x,
         v,
+        extra,
     })
 }
 
@@ -966,6 +1264,35 @@ fn calibrate_interval(rows: &VecDeque<RawRow>, jitter_tolerance: f64) -> f64 {
     kept.iter().sum::<f64>() / kept.len() as f64
 }
 
+/// Reads the header: the first line that is neither blank nor a comment, split at
+/// `delimiter` or, when that is `None`, at the delimiter it shows ([`Delimiter::detect`]).
+pub(crate) fn read_header_with<R: Read>(
+    lines: &mut LineReader<R>,
+    origin: &Origin,
+    delimiter: Option<Delimiter>,
+) -> Result<(Vec<String>, Delimiter), IoError> {
+    loop {
+        let text = match lines.next_line() {
+            Ok(Some((_, text))) => text,
+            Ok(None) => {
+                return Err(IoError::Empty {
+                    origin: origin.clone(),
+                })
+            }
+            Err(e) => return Err(line_error(e, origin)),
+        };
+        let text = text.strip_prefix(b"\xef\xbb\xbf").unwrap_or(text);
+        if is_skipped(text) {
+            continue;
+        }
+        let delimiter = delimiter.unwrap_or_else(|| Delimiter::detect(text));
+        let names = Fields::with_delimiter(text, delimiter)
+            .map(|f| String::from_utf8_lossy(f).into_owned())
+            .collect();
+        return Ok((names, delimiter));
+    }
+}
+
 /// Reads the header: the first line that is neither blank nor a comment.
 pub(crate) fn read_header<R: Read>(
     lines: &mut LineReader<R>,
@@ -993,7 +1320,7 @@ pub(crate) fn read_header<R: Read>(
 
 pub(crate) fn find_column(
     header: &[String],
-    name: &'static str,
+    name: &str,
     origin: &Origin,
 ) -> Result<Option<usize>, IoError> {
     let mut found = header.iter().enumerate().filter(|(_, n)| *n == name);
@@ -1007,10 +1334,10 @@ pub(crate) fn find_column(
     Ok(first)
 }
 
-pub(crate) fn missing(column: &'static str, header: &[String], origin: &Origin) -> IoError {
+pub(crate) fn missing(column: &str, header: &[String], origin: &Origin) -> IoError {
     IoError::MissingColumn {
         origin: origin.clone(),
-        column,
+        column: column.to_string(),
         found: header.to_vec(),
     }
 }
@@ -1029,11 +1356,11 @@ pub(crate) fn line_error(e: LineError, origin: &Origin) -> IoError {
     }
 }
 
-pub(crate) fn non_finite(origin: &Origin, line: u64, column: &'static str, value: f64) -> IoError {
+pub(crate) fn non_finite(origin: &Origin, line: u64, column: &str, value: f64) -> IoError {
     IoError::NonFinite {
         origin: origin.clone(),
         line,
-        column,
+        column: column.to_string(),
         value,
     }
 }
@@ -1041,14 +1368,14 @@ pub(crate) fn non_finite(origin: &Origin, line: u64, column: &'static str, value
 /// The number in a field, and the decimal exponent of its last printed digit.
 pub(crate) fn number(
     bytes: &[u8],
-    column: &'static str,
+    column: &str,
     line: u64,
     origin: &Origin,
 ) -> Result<(f64, i32), IoError> {
     parse_number(bytes).ok_or_else(|| IoError::InvalidNumber {
         origin: origin.clone(),
         line,
-        column,
+        column: column.to_string(),
         text: shorten(&String::from_utf8_lossy(bytes)),
     })
 }

@@ -292,22 +292,159 @@ pub(crate) fn is_skipped(line: &[u8]) -> bool {
     }
 }
 
-fn trim(mut s: &[u8]) -> &[u8] {
+/// Whether `b` is whitespace around a field: ASCII whitespace, except the delimiter itself
+/// (a tab in tab-separated files).
+#[inline]
+fn is_space<const D: u8>(b: u8) -> bool {
+    b.is_ascii_whitespace() && b != D
+}
+
+fn trim<const D: u8>(mut s: &[u8]) -> &[u8] {
     while let [first, rest @ ..] = s {
-        if first.is_ascii_whitespace() {
+        if is_space::<D>(*first) {
             s = rest;
         } else {
             break;
         }
     }
     while let [rest @ .., last] = s {
-        if last.is_ascii_whitespace() {
+        if is_space::<D>(*last) {
             s = rest;
         } else {
             break;
         }
     }
     s
+}
+
+/// The field delimiters a recording may use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delimiter {
+    /// `,`
+    Comma,
+    /// `;` (spreadsheets in locales with a decimal comma; `1,5` then reads as 1.5)
+    Semicolon,
+    /// a tab character
+    Tab,
+    /// `|`
+    Pipe,
+}
+
+impl Delimiter {
+    /// Every delimiter, in the order detection prefers them on a tie.
+    pub const ALL: [Delimiter; 4] = [
+        Delimiter::Comma,
+        Delimiter::Semicolon,
+        Delimiter::Tab,
+        Delimiter::Pipe,
+    ];
+
+    /// The delimiter's byte.
+    pub fn byte(self) -> u8 {
+        match self {
+            Delimiter::Comma => b',',
+            Delimiter::Semicolon => b';',
+            Delimiter::Tab => b'\t',
+            Delimiter::Pipe => b'|',
+        }
+    }
+
+    /// The name used on the command line: `comma`, `semicolon`, `tab`, `pipe`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Delimiter::Comma => "comma",
+            Delimiter::Semicolon => "semicolon",
+            Delimiter::Tab => "tab",
+            Delimiter::Pipe => "pipe",
+        }
+    }
+
+    /// A delimiter by name (`comma`, `semicolon`, `tab`, `pipe`, any case) or as the
+    /// character itself (`,`, `;`, `|`, a tab, or `\t` written out).
+    pub fn parse(text: &str) -> Option<Delimiter> {
+        let lower = text.to_ascii_lowercase();
+        Delimiter::ALL.into_iter().find(|d| {
+            lower == d.name()
+                || (text.len() == 1 && text.as_bytes()[0] == d.byte())
+                || (*d == Delimiter::Tab && text == "\\t")
+        })
+    }
+
+    /// The delimiter of a header line: the one that occurs most often outside double
+    /// quotes, comma on a tie; comma when none occurs (a one-column header).
+    pub fn detect(header: &[u8]) -> Delimiter {
+        let mut counts = [0usize; 4];
+        let mut quoted = false;
+        for &b in header {
+            if b == b'"' {
+                quoted = !quoted;
+            } else if !quoted {
+                for (k, d) in Delimiter::ALL.iter().enumerate() {
+                    if b == d.byte() {
+                        counts[k] += 1;
+                    }
+                }
+            }
+        }
+        let mut best = 0;
+        for k in 1..counts.len() {
+            if counts[k] > counts[best] {
+                best = k;
+            }
+        }
+        Delimiter::ALL[best]
+    }
+}
+
+impl std::fmt::Display for Delimiter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Calls `$f::<byte>(args)` with the delimiter's byte as a const generic argument, so that
+/// every delimiter gets the comma path's code with its own constant.
+macro_rules! with_delimiter {
+    ($d:expr, $f:ident ( $($arg:expr),* )) => {
+        match $d {
+            $crate::text::Delimiter::Comma => $f::<b','>($($arg),*),
+            $crate::text::Delimiter::Semicolon => $f::<b';'>($($arg),*),
+            $crate::text::Delimiter::Tab => $f::<b'\t'>($($arg),*),
+            $crate::text::Delimiter::Pipe => $f::<b'|'>($($arg),*),
+        }
+    };
+}
+pub(crate) use with_delimiter;
+
+/// Fields that mean "no value" in the files loggers, pandas, R and spreadsheets write
+/// (besides `NaN`, which is a number): empty, `NA`, `N/A`, `null`, `None` (any case).
+#[inline]
+pub(crate) fn is_missing(field: &[u8]) -> bool {
+    match field.len() {
+        0 => true,
+        2 => field.eq_ignore_ascii_case(b"na"),
+        3 => field.eq_ignore_ascii_case(b"n/a"),
+        4 => field.eq_ignore_ascii_case(b"null") || field.eq_ignore_ascii_case(b"none"),
+        _ => false,
+    }
+}
+
+/// A number written with a decimal comma (`-1,25e-3`), in a file whose delimiter is not
+/// the comma: the value and the exponent of its last digit. Copied to the stack with the
+/// comma made a point; `None` when the field is not such a number.
+pub(crate) fn parse_decimal_comma(field: &[u8]) -> Option<(f64, i32)> {
+    const MAX: usize = 64;
+    if field.len() > MAX || field.iter().filter(|&&b| b == b',').count() != 1 {
+        return None;
+    }
+    if field.contains(&b'.') {
+        return None;
+    }
+    let mut buf = [0u8; MAX];
+    for (k, &b) in field.iter().enumerate() {
+        buf[k] = if b == b',' { b'.' } else { b };
+    }
+    parse_number(&buf[..field.len()])
 }
 
 /// The fields of one line: split at commas, trimmed of ASCII whitespace, unquoted. A quoted
@@ -317,14 +454,20 @@ pub(crate) struct Fields<'a> {
     line: &'a [u8],
     pos: usize,
     done: bool,
+    delimiter: Delimiter,
 }
 
 impl<'a> Fields<'a> {
     pub(crate) fn new(line: &'a [u8]) -> Fields<'a> {
+        Fields::with_delimiter(line, Delimiter::Comma)
+    }
+
+    pub(crate) fn with_delimiter(line: &'a [u8], delimiter: Delimiter) -> Fields<'a> {
         Fields {
             line,
             pos: 0,
             done: false,
+            delimiter,
         }
     }
 }
@@ -336,7 +479,8 @@ impl<'a> Iterator for Fields<'a> {
         if self.done {
             return None;
         }
-        let (field, next) = field_at(self.line, self.pos);
+        let (line, pos) = (self.line, self.pos);
+        let (field, next) = with_delimiter!(self.delimiter, field_at(line, pos));
         match next {
             Some(p) => self.pos = p,
             None => self.done = true,
@@ -347,8 +491,8 @@ impl<'a> Iterator for Fields<'a> {
 
 /// The field starting at byte `i` of `line` (trimmed, unquoted as [`Fields`] describes) and
 /// where the next field starts, or `None` when this is the last field.
-pub(crate) fn field_at(line: &[u8], mut i: usize) -> (&[u8], Option<usize>) {
-    while i < line.len() && line[i].is_ascii_whitespace() {
+pub(crate) fn field_at<const D: u8>(line: &[u8], mut i: usize) -> (&[u8], Option<usize>) {
+    while i < line.len() && is_space::<D>(line[i]) {
         i += 1;
     }
     if i < line.len() && line[i] == b'"' {
@@ -362,29 +506,30 @@ pub(crate) fn field_at(line: &[u8], mut i: usize) -> (&[u8], Option<usize>) {
             }
         };
         let Some(q) = close else {
-            return (trim(&line[start..]), None);
+            return (trim::<D>(&line[start..]), None);
         };
         let next = line[q + 1..]
             .iter()
-            .position(|&b| b == b',')
+            .position(|&b| b == D)
             .map(|k| q + 1 + k + 1);
-        (trim(&line[start..q]), next)
+        (trim::<D>(&line[start..q]), next)
     } else {
-        match line[i..].iter().position(|&b| b == b',') {
-            Some(k) => (trim(&line[i..i + k]), Some(i + k + 1)),
-            None => (trim(&line[i..]), None),
+        match line[i..].iter().position(|&b| b == D) {
+            Some(k) => (trim::<D>(&line[i..i + k]), Some(i + k + 1)),
+            None => (trim::<D>(&line[i..]), None),
         }
     }
 }
 
 /// Where the field after the one starting at byte `i` starts, or `None` at the last field.
 #[inline]
-pub(crate) fn skip_field(line: &[u8], i: usize) -> Option<usize> {
+pub(crate) fn skip_field<const D: u8>(line: &[u8], i: usize) -> Option<usize> {
     let rest = &line[i..];
-    // A quote anywhere in the field needs the quote-aware path; plain fields only a comma.
-    match rest.iter().position(|&b| b == b',' || b == b'"') {
-        Some(k) if rest[k] == b',' => Some(i + k + 1),
-        Some(_) => field_at(line, i).1,
+    // A quote anywhere in the field needs the quote-aware path; plain fields only a
+    // delimiter.
+    match rest.iter().position(|&b| b == D || b == b'"') {
+        Some(k) if rest[k] == D => Some(i + k + 1),
+        Some(_) => field_at::<D>(line, i).1,
         None => None,
     }
 }
@@ -397,9 +542,9 @@ pub(crate) type NumberField = ((f64, i32), Option<usize>);
 /// printed digit, and where the next field starts; or the field's text when it is not a
 /// number. Plain decimal fields are parsed in place, without finding the field first.
 #[inline]
-pub(crate) fn number_field(line: &[u8], i: usize) -> Result<NumberField, &[u8]> {
+pub(crate) fn number_field<const D: u8>(line: &[u8], i: usize) -> Result<NumberField, &[u8]> {
     let mut j = i;
-    while j < line.len() && (line[j] == b' ' || line[j] == b'\t') {
+    while j < line.len() && (line[j] == b' ' || (line[j] == b'\t' && D != b'\t')) {
         j += 1;
     }
     let (value, used) = match scan_number(&line[j..]) {
@@ -411,17 +556,17 @@ pub(crate) fn number_field(line: &[u8], i: usize) -> Result<NumberField, &[u8]> 
     };
     if let Some(value) = value {
         let mut k = j + used;
-        while k < line.len() && (line[k] == b' ' || line[k] == b'\t') {
+        while k < line.len() && (line[k] == b' ' || (line[k] == b'\t' && D != b'\t')) {
             k += 1;
         }
         if k == line.len() {
             return Ok((value, None));
         }
-        if line[k] == b',' {
+        if line[k] == D {
             return Ok((value, Some(k + 1)));
         }
     }
-    let (field, next) = field_at(line, i);
+    let (field, next) = field_at::<D>(line, i);
     match parse_number(field) {
         Some(v) => Ok((v, next)),
         None => Err(field),
@@ -728,7 +873,7 @@ mod tests {
             proptest::prop_assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "{}", text);
             // In place, inside a line, the same.
             let line = format!("x,{text} ,y");
-            let in_place = number_field(line.as_bytes(), 2).ok().map(|(v, _)| v.0.to_bits());
+            let in_place = number_field::<b','>(line.as_bytes(), 2).ok().map(|(v, _)| v.0.to_bits());
             proptest::prop_assert_eq!(in_place, want.map(f64::to_bits), "{}", line);
         }
 

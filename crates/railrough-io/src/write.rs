@@ -169,11 +169,11 @@ fn read_profile<R: Read>(reader: R, origin: Origin) -> Result<(Vec<f64>, Vec<f64
                 r_field = Some(field);
             }
         }
-        let get = |field: Option<&[u8]>, column| -> Result<f64, IoError> {
+        let get = |field: Option<&[u8]>, column: &'static str| -> Result<f64, IoError> {
             let bytes = field.ok_or_else(|| IoError::ShortRow {
                 origin: origin.clone(),
                 line,
-                column,
+                column: column.to_string(),
                 fields: Fields::new(text).count(),
             })?;
             let (value, _) = number(bytes, column, line, &origin)?;

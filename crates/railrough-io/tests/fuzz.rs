@@ -83,6 +83,9 @@ fn read_streamed(text: &[u8], opts: &ReadOptions, size: usize) -> Result<Recordi
         position_source: reader.position_source(),
         speed_mps: reader.has_speed_column().then(Vec::new),
         faults: vec![],
+        channel_labels: reader.channel_labels().to_vec(),
+        extra_channels: vec![],
+        extra_faults: vec![],
     };
     while let Some(c) = reader.next_chunk(size)? {
         rec.time_s.extend_from_slice(&c.time_s);

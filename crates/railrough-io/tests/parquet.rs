@@ -313,16 +313,16 @@ fn bad_parquet_inputs_are_clear_errors_with_the_csv_line() {
         matches!(
             e,
             IoError::ColumnType {
-                column: "time_s",
+                ref column,
                 ..
-            }
+            } if column == "time_s"
         ),
         "{e:?}"
     );
     assert!(msg.contains("Int64") && msg.contains("float64"), "{msg}");
     assert!(msg.contains("int.parquet"), "{msg}");
 
-    // A null acceleration: an error on the line the CSV would have (row 1500 -> line 1502).
+    // A null acceleration is a missing sample, as an empty CSV field: NaN and a fault.
     let mut an = some(&a);
     an[1500] = None;
     let path = d.join("null.parquet");
@@ -336,15 +336,39 @@ fn bad_parquet_inputs_are_clear_errors_with_the_csv_line() {
         Compression::SNAPPY,
         700,
     );
+    let rec = read_recording_parquet(&path, &opts).unwrap();
+    assert!(rec.accel_mps2[1500].is_nan());
+    assert_eq!(rec.accel_mps2[1499].to_bits(), a[1499].to_bits());
+    assert!(
+        rec.faults
+            .iter()
+            .any(|f| f.kind == railrough_io::FaultKind::NonFinite && f.start_index == 1500),
+        "{:?}",
+        rec.faults
+    );
+    // A null time is an error on the line the CSV would have (row 1500 -> line 1502).
+    let mut tn = some(&t);
+    tn[1500] = None;
+    let path = d.join("null-time.parquet");
+    write_parquet(
+        &path,
+        vec![
+            Col::F64("time_s", tn),
+            Col::F64("accel_mps2", some(&a)),
+            Col::F64("position_m", some(&x)),
+        ],
+        Compression::SNAPPY,
+        700,
+    );
     let (e, msg) = err(&path, &opts);
     assert!(
         matches!(
             e,
             IoError::InvalidNumber {
                 line: 1502,
-                column: "accel_mps2",
+                ref column,
                 ..
-            }
+            } if column == "time_s"
         ),
         "{e:?}"
     );
@@ -385,12 +409,10 @@ fn bad_parquet_inputs_are_clear_errors_with_the_csv_line() {
             ) => assert_eq!((*p, *c), (1702, 1702)),
             (
                 IoError::NonFinite {
-                    line: p,
-                    column: "position_m",
-                    ..
+                    line: p, column, ..
                 },
                 IoError::NonFinite { line: c, .. },
-            ) => assert_eq!((*p, *c), (1202, 1202)),
+            ) if column == "position_m" => assert_eq!((*p, *c), (1202, 1202)),
             _ => panic!("{name}: parquet {pe:?}, csv {ce:?}"),
         }
     }
@@ -411,9 +433,9 @@ fn bad_parquet_inputs_are_clear_errors_with_the_csv_line() {
         matches!(
             e,
             IoError::MissingColumn {
-                column: "accel_mps2",
+                ref column,
                 ..
-            }
+            } if column == "accel_mps2"
         ),
         "{e:?}"
     );

@@ -147,9 +147,9 @@ fn missing_required_columns_are_named() {
         matches!(
             e,
             IoError::MissingColumn {
-                column: "time_s",
+                ref column,
                 ..
-            }
+            } if column == "time_s"
         ),
         "{e:?}"
     );
@@ -163,9 +163,9 @@ fn missing_required_columns_are_named() {
         matches!(
             e,
             IoError::MissingColumn {
-                column: "accel_mps2",
+                ref column,
                 ..
-            }
+            } if column == "accel_mps2"
         ),
         "{e:?}"
     );
@@ -198,16 +198,19 @@ fn unparsable_number_names_line_and_column() {
         "{msg}"
     );
 
-    // An empty field is not a missing value but an error.
-    let (e, _) = read_err("time_s,accel_mps2,position_m\n0,1,0\n0.1,,1\n");
+    // An empty acceleration is a missing sample (NaN, a fault); an empty position is an
+    // error naming its line and column.
+    let rec = read("time_s,accel_mps2,position_m\n0,1,0\n0.1,,1\n0.2,3,2\n").unwrap();
+    assert!(rec.accel_mps2[1].is_nan());
+    let (e, _) = read_err("time_s,accel_mps2,position_m\n0,1,0\n0.1,2,\n");
     assert!(
         matches!(
             e,
-            IoError::InvalidNumber {
+            IoError::MissingValue {
                 line: 3,
-                column: "accel_mps2",
+                ref column,
                 ..
-            }
+            } if column == "position_m"
         ),
         "{e:?}"
     );
@@ -257,7 +260,7 @@ fn non_finite_time_position_speed_are_fatal() {
         let (e, msg) = read_err(text);
         match &e {
             IoError::NonFinite { line, column, .. } => {
-                assert_eq!((*line, *column), (want_line, col), "{text}");
+                assert_eq!((*line, column.as_str()), (want_line, col), "{text}");
             }
             other => panic!("wrong variant {other:?} for {text}"),
         }
@@ -362,10 +365,10 @@ fn short_row_names_line_and_column() {
             e,
             IoError::ShortRow {
                 line: 3,
-                column: "position_m",
+                ref column,
                 fields: 2,
                 ..
-            }
+            } if column == "position_m"
         ),
         "{e:?}"
     );

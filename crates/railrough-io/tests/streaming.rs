@@ -46,6 +46,9 @@ fn read_chunked(text: &str, sizes: &[usize]) -> (Recording, Vec<Chunk>) {
         position_source: reader.position_source(),
         speed_mps: reader.has_speed_column().then(Vec::new),
         faults: vec![],
+        channel_labels: reader.channel_labels().to_vec(),
+        extra_channels: vec![],
+        extra_faults: vec![],
     };
     let mut chunks = Vec::new();
     let mut settled = 0;

@@ -120,9 +120,9 @@ fn profile_errors_name_line_and_column() {
             e,
             IoError::NonFinite {
                 line: 3,
-                column: "roughness_m",
+                ref column,
                 ..
-            }
+            } if column == "roughness_m"
         ),
         "{e:?}"
     );
@@ -133,9 +133,9 @@ fn profile_errors_name_line_and_column() {
             e,
             IoError::InvalidNumber {
                 line: 3,
-                column: "position_m",
+                ref column,
                 ..
-            }
+            } if column == "position_m"
         ),
         "{e:?}"
     );
@@ -148,9 +148,9 @@ fn profile_errors_name_line_and_column() {
         matches!(
             e,
             IoError::MissingColumn {
-                column: "roughness_m",
+                ref column,
                 ..
-            }
+            } if column == "roughness_m"
         ),
         "{e:?}"
     );

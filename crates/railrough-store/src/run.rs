@@ -231,6 +231,9 @@ pub fn derive_on_grid(
         position_source: railrough_io::PositionSource::Column,
         speed_mps: None,
         faults: Vec::new(),
+        channel_labels: vec![railrough_io::columns::ACCEL.to_string()],
+        extra_channels: Vec::new(),
+        extra_faults: Vec::new(),
     };
     let faults = scan_faults(&rec)?;
     let bad: Vec<BadRange> = faults
