@@ -41,7 +41,7 @@ use parquet::arrow::ProjectionMask;
 use crate::error::{IoError, Origin};
 use crate::recording::{
     columns, find_column, non_finite, RawRow, ReadOptions, Recording, RecordingReader, RowSource,
-    MAX_EXTRA, SLOTS,
+    SLOTS,
 };
 use crate::text::parse_number;
 use crate::text::Delimiter;
@@ -260,7 +260,7 @@ fn parquet_error(origin: &Origin, e: parquet::errors::ParquetError) -> IoError {
 }
 
 /// The rows of a batch up to its first bad row, and the error of that row.
-type BatchOutcome = (Vec<RawRow>, Option<IoError>);
+type BatchOutcome = (Vec<RawRow>, Vec<f64>, Option<IoError>);
 
 /// Record batches turned into rows.
 pub(crate) struct BatchRows {
@@ -341,6 +341,8 @@ impl BatchRows {
             .collect();
         let n = batch.num_rows();
         let mut rows = Vec::with_capacity(n);
+        let mut extra = Vec::new();
+        let extra_channels = self.names[4..].iter().take_while(|n| !n.is_empty()).count();
         for i in 0..n {
             let line = self.rows + i as u64 + 2;
             // Checked in the CSV reader's order: each used column's field, then finiteness
@@ -356,6 +358,7 @@ impl BatchRows {
                         self.done = true;
                         return Ok(Some((
                             rows,
+                            extra,
                             Some(IoError::InvalidNumber {
                                 origin: origin.clone(),
                                 line,
@@ -370,12 +373,11 @@ impl BatchRows {
                 if cols[slot].is_some() && !values[slot].is_finite() {
                     self.done = true;
                     let e = non_finite(origin, line, &self.names[slot], values[slot]);
-                    return Ok(Some((rows, Some(e))));
+                    return Ok(Some((rows, extra, Some(e))));
                 }
             }
             let [t, a, x, v] = [values[0], values[1], values[2], values[3]];
-            let mut extra = [f64::NAN; MAX_EXTRA];
-            extra.copy_from_slice(&values[4..]);
+            extra.extend_from_slice(&values[4..4 + extra_channels]);
             self.note_resolution(t);
             rows.push(RawRow {
                 line,
@@ -384,11 +386,10 @@ impl BatchRows {
                 a,
                 x,
                 v,
-                extra,
             });
         }
         self.rows += n as u64;
-        Ok(Some((rows, None)))
+        Ok(Some((rows, extra, None)))
     }
 
     /// Lowers the finest time resolution when `t` prints with a finer last digit. Cheap

@@ -489,8 +489,6 @@ pub(crate) struct RawRow {
     pub(crate) x: f64,
     /// Speed, NaN without a speed column.
     pub(crate) v: f64,
-    /// The extra acceleration channels (NaN past the ones read).
-    pub(crate) extra: [f64; MAX_EXTRA],
 }
 
 /// Where rows come from.
@@ -544,6 +542,10 @@ pub struct RecordingReader<R: Read> {
     source: PositionSource,
     dt: f64,
     pending: VecDeque<RawRow>,
+    /// The extra channels' values of the rows queued and not yet processed (in `raw` or
+    /// `pending`), row after row, in the order the rows are processed. Kept beside the
+    /// rows, not in them, so that one-channel files move no more bytes per row.
+    extra_values: VecDeque<f64>,
     /// Rows parsed ahead, and the error that follows them.
     raw: VecDeque<RawRow>,
     raw_error: Option<IoError>,
@@ -653,6 +655,7 @@ impl<R: Read> RecordingReader<R> {
             source,
             dt: f64::NAN,
             pending: VecDeque::with_capacity(CALIBRATION_INTERVALS + 1),
+            extra_values: VecDeque::new(),
             raw: VecDeque::new(),
             raw_error: None,
             raw_prev: None,
@@ -932,14 +935,8 @@ impl<R: Read> RecordingReader<R> {
         }
         self.max_x = self.max_x.max(x);
         self.scanner.push(raw.t, raw.a, x);
-        for (k, (scanner, values)) in self
-            .extra_scanners
-            .iter_mut()
-            .zip(&mut chunk.extra_channels)
-            .enumerate()
-        {
-            scanner.push(raw.t, raw.extra[k], x);
-            values.push(raw.extra[k]);
+        if !self.extra_scanners.is_empty() {
+            self.process_extra(raw.t, x, chunk);
         }
         chunk.time_s.push(raw.t);
         chunk.accel_mps2.push(raw.a);
@@ -954,6 +951,20 @@ impl<R: Read> RecordingReader<R> {
         });
         self.index += 1;
         Ok(())
+    }
+
+    /// The extra channels of the row being processed, at time `t` and position `x`.
+    #[inline(never)]
+    fn process_extra(&mut self, t: f64, x: f64, chunk: &mut Chunk) {
+        for (scanner, values) in self
+            .extra_scanners
+            .iter_mut()
+            .zip(&mut chunk.extra_channels)
+        {
+            let a = self.extra_values.pop_front().unwrap_or(f64::NAN);
+            scanner.push(t, a, x);
+            values.push(a);
+        }
     }
 
     /// The next data row, from the queue that [`Self::refill`] fills.
@@ -977,12 +988,16 @@ impl<R: Read> RecordingReader<R> {
     fn refill(&mut self) -> Result<bool, IoError> {
         #[cfg(feature = "parquet")]
         if let RowSource::Parquet(batches) = &mut self.rows {
-            let Some((rows, error)) = batches.next_rows(&self.origin)? else {
+            let Some((rows, extra, error)) = batches.next_rows(&self.origin)? else {
                 return Ok(false);
             };
-            for row in rows {
+            let n = self.cols.extra.len();
+            for (k, row) in rows.into_iter().enumerate() {
                 if !self.queue_raw(row) {
                     return Ok(true);
+                }
+                if n > 0 {
+                    self.extra_values.extend(&extra[k * n..(k + 1) * n]);
                 }
             }
             self.raw_error = error;
@@ -1016,11 +1031,15 @@ impl<R: Read> RecordingReader<R> {
                 .collect()
         };
         let mut offset = first_line - 1;
+        let n = self.cols.extra.len();
         for piece in parsed {
-            for mut row in piece.rows {
+            for (k, mut row) in piece.rows.into_iter().enumerate() {
                 row.line += offset;
                 if !self.queue_raw(row) {
                     return Ok(true);
+                }
+                if n > 0 {
+                    self.extra_values.extend(&piece.extra[k * n..(k + 1) * n]);
                 }
             }
             if let Some(e) = piece.error {
@@ -1036,7 +1055,7 @@ impl<R: Read> RecordingReader<R> {
     }
 
     /// Queues a row after checking that time increases; false, with the error queued
-    /// instead, when it does not.
+    /// instead, when it does not. The caller queues the row's extra channels' values.
     fn queue_raw(&mut self, row: RawRow) -> bool {
         if let Some(prev_t) = self.raw_prev {
             if row.t <= prev_t {
@@ -1119,6 +1138,8 @@ impl RowError {
 /// The rows of a piece of whole lines, up to its first bad row.
 struct Piece {
     rows: Vec<RawRow>,
+    /// The extra channels' values, row after row.
+    extra: Vec<f64>,
     /// Lines in the piece (all of them when there is no error).
     lines: u64,
     error: Option<RowError>,
@@ -1126,17 +1147,19 @@ struct Piece {
 
 fn parse_piece<const D: u8>(piece: &[u8], cols: &Columns) -> Piece {
     let mut rows = Vec::with_capacity(piece.len() / 24);
+    let mut extra = Vec::new();
     let mut lines = 0;
     for text in BlockLines::new(piece) {
         lines += 1;
         if is_skipped(text) {
             continue;
         }
-        match parse_row::<D>(text, lines, cols) {
+        match parse_row::<D>(text, lines, cols, &mut extra) {
             Ok(row) => rows.push(row),
             Err(error) => {
                 return Piece {
                     rows,
+                    extra,
                     lines,
                     error: Some(error),
                 }
@@ -1145,18 +1168,54 @@ fn parse_piece<const D: u8>(piece: &[u8], cols: &Columns) -> Piece {
     }
     Piece {
         rows,
+        extra,
         lines,
         error: None,
     }
+}
+
+/// A field that is not a plain number: a missing value (NaN in an acceleration column, an
+/// error elsewhere), a number with a decimal comma (with another delimiter), or an error.
+/// Out of line: the common path is only numbers.
+#[cold]
+#[inline(never)]
+fn other_field<const D: u8>(field: &[u8], line: u64, slot: usize) -> Result<(f64, i32), RowError> {
+    if is_missing(field) {
+        return if slot == 1 || slot >= 4 {
+            Ok((f64::NAN, 0))
+        } else {
+            Err(RowError::Missing { line, slot })
+        };
+    }
+    if D != b',' {
+        if let Some(value) = parse_decimal_comma(field) {
+            return Ok(value);
+        }
+    }
+    Err(RowError::Invalid {
+        line,
+        slot,
+        text: shorten(&String::from_utf8_lossy(field)),
+    })
 }
 
 /// One data line: the used columns parsed, time, position and speed checked finite. A
 /// missing value (an empty field, `NA`, ...) in an acceleration column reads as NaN, a
 /// missing sample; elsewhere it is an error. With a delimiter other than the comma, a
 /// number with a decimal comma (`0,25`) is read as one with a point.
-fn parse_row<const D: u8>(text: &[u8], line: u64, cols: &Columns) -> Result<RawRow, RowError> {
-    // Values by slot: time, acceleration, position, speed, extra channels.
-    let mut values = [None::<(f64, i32)>; SLOTS];
+///
+/// The extra channels' values are appended to `extra` (only when the row is read).
+fn parse_row<const D: u8>(
+    text: &[u8],
+    line: u64,
+    cols: &Columns,
+    extra: &mut Vec<f64>,
+) -> Result<RawRow, RowError> {
+    // Values by slot: time, acceleration, position, speed; then the extra channels, with
+    // a bit per channel read.
+    let mut values = [None::<(f64, i32)>; 4];
+    let mut extra_values = [f64::NAN; MAX_EXTRA];
+    let mut extra_read = 0u32;
     let mut at = Some(0);
     for &slot in &cols.slots {
         let Some(i) = at else { break };
@@ -1165,45 +1224,32 @@ fn parse_row<const D: u8>(text: &[u8], line: u64, cols: &Columns) -> Result<RawR
             continue;
         }
         let slot = usize::from(slot);
-        match number_field::<D>(text, i) {
-            Ok((value, next)) => {
-                values[slot] = Some(value);
-                at = next;
-            }
-            Err(field) => {
-                let value = if is_missing(field) {
-                    if slot == 1 || slot >= 4 {
-                        (f64::NAN, 0)
-                    } else {
-                        return Err(RowError::Missing { line, slot });
-                    }
-                } else {
-                    match (D != b',').then(|| parse_decimal_comma(field)).flatten() {
-                        Some(value) => value,
-                        None => {
-                            return Err(RowError::Invalid {
-                                line,
-                                slot,
-                                text: shorten(&String::from_utf8_lossy(field)),
-                            })
-                        }
-                    }
-                };
-                values[slot] = Some(value);
-                at = skip_field::<D>(text, i);
-            }
+        let (value, next) = match number_field::<D>(text, i) {
+            Ok(found) => found,
+            Err(field) => (
+                other_field::<D>(field, line, slot)?,
+                skip_field::<D>(text, i),
+            ),
+        };
+        if slot < 4 {
+            values[slot] = Some(value);
+        } else {
+            extra_values[slot - 4] = value.0;
+            extra_read |= 1 << (slot - 4);
         }
+        at = next;
     }
+    let short = |slot: usize| RowError::Short {
+        line,
+        slot,
+        fields: Fields::with_delimiter(text, cols.delimiter).count(),
+    };
     let get = |slot: usize, finite: bool| match values[slot] {
         Some((value, _)) if finite && !value.is_finite() => {
             Err(RowError::NonFinite { line, slot, value })
         }
         Some(v) => Ok(v),
-        None => Err(RowError::Short {
-            line,
-            slot,
-            fields: Fields::with_delimiter(text, cols.delimiter).count(),
-        }),
+        None => Err(short(slot)),
     };
     let (t, t_res_exp) = get(0, true)?;
     let (a, _) = get(1, false)?;
@@ -1215,9 +1261,12 @@ fn parse_row<const D: u8>(text: &[u8], line: u64, cols: &Columns) -> Result<RawR
         Some(_) => get(3, true)?.0,
         None => f64::NAN,
     };
-    let mut extra = [f64::NAN; MAX_EXTRA];
-    for (k, value) in extra.iter_mut().take(cols.extra.len()).enumerate() {
-        *value = get(4 + k, false)?.0;
+    let n = cols.extra.len();
+    if n > 0 {
+        if let Some(k) = (0..n).find(|k| extra_read & (1 << k) == 0) {
+            return Err(short(4 + k));
+        }
+        extra.extend_from_slice(&extra_values[..n]);
     }
     Ok(RawRow {
         line,
@@ -1226,7 +1275,6 @@ fn parse_row<const D: u8>(text: &[u8], line: u64, cols: &Columns) -> Result<RawR
         a,
         x,
         v,
-        extra,
     })
 }
 

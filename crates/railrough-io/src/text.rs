@@ -671,7 +671,10 @@ fn digits(s: &[u8], mut i: usize, mut mantissa: u64) -> (usize, u64) {
 /// exact doubles and one multiplication or division rounds correctly, so the value is the
 /// standard parser's, bit for bit. Otherwise the caller hands the text to the standard
 /// parser ([`Scan::Plain`], [`Scan::Other`]).
-#[inline]
+///
+/// Always inlined: it is most of the parse, and with one parser per delimiter the compiler
+/// stopped inlining it on its own (12 % more instructions per row).
+#[inline(always)]
 pub(crate) fn scan_number(s: &[u8]) -> Scan {
     let n = s.len();
     let mut i = 0;
