@@ -46,6 +46,9 @@ enum Commands {
     /// a start and direction, or from lat/lon on an alignment) and store it in the Parquet
     /// results store; the same run id again replaces it.
     Ingest(commands::network::ingest::Args),
+    /// Every model-file key with its unit, allowed range, the track models that take it and
+    /// what it means.
+    Keys(commands::keys::Args),
     /// The vehicle-track model: P2 resonance, static track stiffness and the
     /// roughness-to-acceleration transfer function |H(f)|.
     Model(commands::model::Args),
@@ -80,6 +83,7 @@ impl Commands {
             Commands::Derive(args) => commands::derive::run(args, ctx),
             Commands::Identify(args) => commands::identify::run(args, ctx),
             Commands::Ingest(args) => commands::network::ingest::run(args, ctx),
+            Commands::Keys(args) => commands::keys::run(args, ctx),
             Commands::Model(args) => commands::model::run(args, ctx),
             Commands::Profile(args) => commands::profile::run(args, ctx),
             Commands::Plan(args) => commands::network::plan::run(args, ctx),

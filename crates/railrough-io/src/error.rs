@@ -183,11 +183,13 @@ pub enum IoError {
     Empty { origin: Origin },
 
     /// A required column is absent from the header.
-    #[error("{origin}no column `{column}` in the header line (found: {}); the first line must name the columns", quote_list(.found))]
+    #[error("{origin}no column `{column}` in the header line (found: {}); the first line must name the columns{hint}", quote_list(.found))]
     MissingColumn {
         origin: Origin,
         column: String,
         found: Vec<String>,
+        /// How to name other columns (empty, or starting with `; `).
+        hint: &'static str,
     },
 
     /// A column name that the reader uses appears twice in the header.

@@ -426,7 +426,13 @@ impl Columns {
         origin: &Origin,
     ) -> Result<Columns, IoError> {
         let required = |name: &str| {
-            find_column(header, name, origin)?.ok_or_else(|| missing(name, header, origin))
+            find_column(header, name, origin)?.ok_or_else(|| IoError::MissingColumn {
+                origin: origin.clone(),
+                column: name.to_string(),
+                found: header.to_vec(),
+                hint: "; a file with other names: --time-column, --accel-column, \
+                       --position-column, --speed-column name its columns",
+            })
         };
         let optional = |name: &str, named: bool| {
             if named {
@@ -1386,6 +1392,7 @@ pub(crate) fn missing(column: &str, header: &[String], origin: &Origin) -> IoErr
     IoError::MissingColumn {
         origin: origin.clone(),
         column: column.to_string(),
+        hint: "",
         found: header.to_vec(),
     }
 }

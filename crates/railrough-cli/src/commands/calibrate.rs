@@ -14,7 +14,6 @@ use railrough_direct::{
     SpectrumBand, SpectrumSection, SpikeSettings, CURVATURE_RADIUS_M,
 };
 use railrough_dynamics::Model;
-use railrough_io::ReadOptions;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -154,10 +153,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         keep_narrowband: false,
         ..DeriveSettings::default()
     };
-    let opts = args
-        .input
-        .speed
-        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
+    let opts = args.input.read_options()?;
     let derive = |m: &Model| -> anyhow::Result<Vec<SpectrumSection>> {
         let (d, _, _) = stream::derive_streaming(
             &args.input.recording,

@@ -2,18 +2,22 @@
 //! recording, the model file, a constant speed and the start of the first section.
 
 use crate::commands::{finite_f64, positive_f64};
+use railrough_io::{Channel, ColumnNames, Delimiter, ReadOptions};
 use std::path::PathBuf;
 
 /// Input options shared by `derive`, `identify` and `separate` (flattened into their `Args`;
 /// a command whose input help says more replaces it with `mut_arg`).
 #[derive(Debug, clap::Args)]
 pub struct RecordingArgs {
-    /// Recording (CSV) with columns time_s (s), accel_mps2 (m/s^2) and position_m (m) or
-    /// speed_mps (m/s); extra columns are ignored.
+    /// Recording (CSV or Parquet) with columns time_s (s), accel_mps2 (m/s^2) and
+    /// position_m (m) or speed_mps (m/s), or the names given by the column options below;
+    /// extra columns are ignored; empty cells, NA and NaN in acceleration are missing
+    /// samples.
     #[arg(value_name = "RECORDING.CSV")]
     pub recording: PathBuf,
 
-    /// Model file (TOML) with [vehicle] and [track] tables, SI units.
+    /// Model file (TOML) with [vehicle] and [track] tables, SI units, or a simulation file
+    /// (its other tables are ignored); `railrough keys` lists every key.
     #[arg(long, value_name = "PATH")]
     pub model: PathBuf,
 
@@ -25,4 +29,80 @@ pub struct RecordingArgs {
     /// position).
     #[arg(long, value_name = "M", value_parser = finite_f64, allow_negative_numbers = true)]
     pub start: Option<f64>,
+
+    #[command(flatten)]
+    pub columns: ColumnArgs,
+}
+
+/// Which columns of a recording hold what, and how its fields are separated, for files
+/// that do not use railrough's column names.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ColumnArgs {
+    /// Name of the time column (s) in the recording's header [default: time_s].
+    #[arg(long, value_name = "NAME", help_heading = "Recording columns")]
+    pub time_column: Option<String>,
+
+    /// Name of the acceleration column (m/s^2) [default: accel_mps2]; LABEL=NAME also
+    /// accepted. One channel per run: a file with a left and a right channel is derived
+    /// once with each.
+    #[arg(long, value_name = "[LABEL=]NAME", help_heading = "Recording columns")]
+    pub accel_column: Vec<String>,
+
+    /// Name of the position column (m) [default: position_m, used when present].
+    #[arg(long, value_name = "NAME", help_heading = "Recording columns")]
+    pub position_column: Option<String>,
+
+    /// Name of the speed column (m/s) [default: speed_mps, used when present and there is
+    /// no position column].
+    #[arg(long, value_name = "NAME", help_heading = "Recording columns")]
+    pub speed_column: Option<String>,
+
+    /// Field delimiter of a CSV recording: comma, semicolon, tab or pipe [default: the one
+    /// the header line uses]. With a delimiter other than the comma, decimal commas
+    /// (0,25) are read as points.
+    #[arg(long, value_name = "DELIMITER", value_parser = parse_delimiter, help_heading = "Recording columns")]
+    pub delimiter: Option<Delimiter>,
+}
+
+fn parse_delimiter(s: &str) -> Result<Delimiter, String> {
+    Delimiter::parse(s)
+        .ok_or_else(|| format!("'{s}' is not a delimiter: use comma, semicolon, tab or pipe"))
+}
+
+impl ColumnArgs {
+    /// The column names asked for.
+    pub fn column_names(&self) -> ColumnNames {
+        ColumnNames {
+            time: self.time_column.clone(),
+            accel: self
+                .accel_column
+                .iter()
+                .map(|s| Channel::parse(s))
+                .collect(),
+            position: self.position_column.clone(),
+            speed: self.speed_column.clone(),
+        }
+    }
+}
+
+impl RecordingArgs {
+    /// The reading options of these arguments: constant speed, columns and delimiter.
+    ///
+    /// # Errors
+    /// More than one `--accel-column`: the analysis commands process one channel per run.
+    pub fn read_options(&self) -> anyhow::Result<ReadOptions> {
+        if self.columns.accel_column.len() > 1 {
+            anyhow::bail!(
+                "{} --accel-column options given; this command processes one acceleration \
+                 channel per run: run it once per channel",
+                self.columns.accel_column.len()
+            );
+        }
+        Ok(ReadOptions {
+            constant_speed: self.speed,
+            columns: self.columns.column_names(),
+            delimiter: self.columns.delimiter,
+            ..ReadOptions::default()
+        })
+    }
 }

@@ -18,7 +18,6 @@ use railrough_derive::{
     WHEEL_SPECTRUM_KIND,
 };
 use railrough_dynamics::Model;
-use railrough_io::ReadOptions;
 use railrough_spectra::iso3095_2013_limit;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -361,10 +360,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ..DeriveSettings::default()
     };
     // Sections are derived while the recording is read (bounded memory, issue 9).
-    let opts = args
-        .input
-        .speed
-        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
+    let opts = args.input.read_options()?;
     let (mut d, faults, stats) = stream::derive_streaming(
         &args.input.recording,
         &opts,

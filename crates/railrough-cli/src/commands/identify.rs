@@ -18,7 +18,6 @@ use railrough_dynamics::Model;
 use railrough_fit::{
     BandTerm, CanoEstimate, FitFlags, FitWindow, IdentifySettings, MAX_ROUGHNESS_ORDER,
 };
-use railrough_io::ReadOptions;
 use serde::Serialize;
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
@@ -319,10 +318,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         )
     };
     // Sections are identified while the recording is read (bounded memory, issue 9).
-    let opts = args
-        .input
-        .speed
-        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
+    let opts = args.input.read_options()?;
     let fs = stream::sample_rate_hz(&args.input.recording, &opts)?;
     let mut st = identify_stream(model, settings, fit_settings.clone(), args.input.start, fs)
         .with_context(what)?;

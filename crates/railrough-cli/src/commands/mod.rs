@@ -9,6 +9,7 @@ pub mod common_args;
 pub mod compare;
 pub mod derive;
 pub mod identify;
+pub mod keys;
 pub mod model;
 pub mod network;
 pub mod profile;

@@ -19,8 +19,12 @@ use std::path::{Path, PathBuf};
 
 /// Options of `railrough model`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Every model-file key with its unit and allowed range: `railrough keys`. \
+                        A simulation file serves as a model file (its [vehicle] and [track])."
+)]
 pub struct Args {
-    /// Model file (TOML) with [vehicle] and [track] tables, SI units.
+    /// Model file (TOML) with [vehicle] and [track] tables, SI units (or a simulation file).
     #[arg(long, value_name = "PATH")]
     pub model: PathBuf,
 

@@ -13,7 +13,6 @@ use railrough_derive::separate::{
     SeparatedNarrowband, SeparatedSection, Separation, LEAK_WARNING_DB,
 };
 use railrough_derive::{DeriveSettings, SeparateSettings, SkippedSection};
-use railrough_io::ReadOptions;
 use railrough_spectra::{iso3095_2013_limit, Band};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -261,10 +260,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
 
     let what = || format!("cannot separate {}", args.input.recording.display());
     // Sections are separated while the recording is read (bounded memory, issue 9).
-    let opts = args
-        .input
-        .speed
-        .map_or_else(ReadOptions::default, ReadOptions::with_speed);
+    let opts = args.input.read_options()?;
     let fs = stream::sample_rate_hz(&args.input.recording, &opts)?;
     let mut st = separate_stream(model, settings, sep, args.input.start, fs).with_context(what)?;
     let (fault_list, stats) = stream::read_chunked(

@@ -31,7 +31,7 @@ const BYTES_PER_SIMULATED_SAMPLE: usize = 100;
 /// The simulation file's schema, shown after `railrough simulate --help`.
 const SCHEMA_HELP: &str = "\
 SIMULATION FILE (TOML, SI units)
-  [vehicle], [track]   as in a model file (see `railrough model --help`)
+  [vehicle], [track]   as in a model file (every key, unit and range: `railrough keys`)
   [run]                (required)
     speed = 20.0             m/s, constant speed (omit when speed_table is given)
     length = 67.0            m of track travelled

@@ -1,0 +1,127 @@
+//! The README's "session on a line", run as written: the commands are read from the
+//! README's text (the first `sh` block after the words "A session on a line"), run one by
+//! one in an empty directory holding a copy of `examples/`, and must all succeed. Then the
+//! files they wrote are checked against what the example line was built with.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The session's commands: the block's lines with `\` continuations joined, comments and
+/// blank lines left out.
+fn session_commands(readme: &str) -> Vec<String> {
+    let start = readme
+        .find("A session on a line")
+        .expect("the README has the session");
+    let rest = &readme[start..];
+    let open = rest.find("```sh\n").expect("a sh block follows") + "```sh\n".len();
+    let close = rest[open..].find("```").expect("the block ends");
+    rest[open..open + close]
+        .replace("\\\n", " ")
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(str::to_string)
+        .collect()
+}
+
+/// Runs one session line in `dir`: `railrough ARGS [> FILE]`.
+fn run_line(line: &str, dir: &Path) {
+    let mut words: Vec<&str> = line.split_whitespace().collect();
+    let mut stdout_file = None;
+    if let Some(k) = words.iter().position(|w| *w == ">") {
+        stdout_file = Some(words[k + 1].to_string());
+        words.truncate(k);
+    }
+    assert_eq!(
+        words[0], "railrough",
+        "a session line runs railrough: {line}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_railrough"))
+        .args(&words[1..])
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs");
+    assert!(
+        out.status.success(),
+        "`{line}` failed ({}):\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    if let Some(f) = stdout_file {
+        std::fs::write(dir.join(f), &out.stdout).unwrap();
+    }
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn readme_session_runs_as_written_and_maps_the_corrugation() {
+    let root = repo_root();
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let commands = session_commands(&readme);
+    assert!(commands.len() >= 6, "{commands:?}");
+
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("examples")).unwrap();
+    for entry in std::fs::read_dir(root.join("examples")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            std::fs::copy(
+                &path,
+                dir.path().join("examples").join(path.file_name().unwrap()),
+            )
+            .unwrap();
+        }
+    }
+    for line in &commands {
+        run_line(line, dir.path());
+    }
+
+    // identify: three 124 m sections on the 380 m line, foundation near the simulated one.
+    let track = json(&dir.path().join("track.json"));
+    let sections = track["sections"].as_array().unwrap();
+    assert_eq!(sections.len(), 3, "{track}");
+    let trusted: Vec<f64> = sections
+        .iter()
+        .filter(|s| s["trustworthy"].as_bool() == Some(true))
+        .map(|s| s["foundation_stiffness"].as_f64().unwrap())
+        .collect();
+    assert!(!trusted.is_empty(), "no trustworthy section: {track}");
+    for k in trusted {
+        // The README's identification accuracy on Table 1: within a few per cent; 10 %
+        // leaves room for one seed's scatter.
+        assert!((k / 77.0e6 - 1.0).abs() < 0.10, "k'f = {k:e}");
+    }
+
+    // derive: six 62 m sections; the 50 mm corrugation at 8 dB re 1 um over the ISO limit
+    // background (-1.1 dB in that band) makes 10 lg(10^0.8 + 10^-0.11) = 8.5 dB in every
+    // section. 1.5 dB: the derivation's worst band error on exact parameters is 0.4 dB,
+    // the identified foundation and the background's random draw add less than 1 dB.
+    let map = json(&dir.path().join("roughness.json"));
+    let sections = map["sections"].as_array().unwrap();
+    assert_eq!(sections.len(), 6, "{}", sections.len());
+    for s in sections {
+        let band = s["bands"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|b| (b["wavelength_m"].as_f64().unwrap() - 0.05).abs() < 1e-9)
+            .expect("a 50 mm band");
+        let level = band["level_db"].as_f64().unwrap();
+        assert!((level - 8.5).abs() < 1.5, "50 mm band {level} dB in {s}");
+        assert!(band["exceedance_db"].as_f64().unwrap() > 6.0, "{band}");
+    }
+    // The map's figures and table are there.
+    for f in ["figures/map.svg", "figures/map-exceedance.svg", "map.csv"] {
+        assert!(dir.path().join(f).is_file(), "{f} written");
+    }
+    // separate wrote the wheel spectrum the last derive used.
+    assert!(json(&dir.path().join("wheel.json")).is_object());
+}
