@@ -191,7 +191,7 @@ fn json_has_the_interface_shape() {
     assert!((0.5..1.2).contains(&f(&s["residual_rms_db"])));
     assert!((f(&s["expected_residual_rms_db"]) - 0.80).abs() < 0.01);
     assert!(s["iterations"].as_u64().unwrap() >= 1);
-    assert!(s["termination"].as_str().unwrap().starts_with("Converged"));
+    assert!(s["termination"].as_str().unwrap().starts_with("converged"));
     assert_eq!(s["converged"], true);
     // The window: 0.7 to 4 times the detected peak (near the 63.7 Hz |H| peak).
     let peak = f(&s["detected_peak_hz"]);

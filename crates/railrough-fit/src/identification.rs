@@ -6,7 +6,7 @@ use crate::peak::{detect_peak, p2_frequency_hz, PeakDetection};
 use crate::problem::LogSpectrumFit;
 use crate::roughness::{BandTerm, RoughnessBasis, RoughnessShape, MAX_ROUGHNESS_ORDER};
 use crate::spectrum::AbaSpectrum;
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
 use nalgebra::storage::Owned;
 use nalgebra::{DMatrix, DVector, Dyn};
 use railrough_dynamics::Model;
@@ -795,7 +795,7 @@ fn fit_single(
         iterations += stage.jacobian_calls.get();
         evaluations += report.number_of_evaluations;
         converged = report.termination.was_successful();
-        termination = format!("{:?}", report.termination);
+        termination = describe_termination(&report.termination);
         theta = stage.theta;
         let mut clamped = false;
         for p in 0..2 {
@@ -1367,4 +1367,43 @@ fn line_spacing_hz(freq: &[f64]) -> f64 {
 pub fn damping_ratio(model: &Model, p2_hz: f64) -> f64 {
     let kc = |omega: f64| 1.0 / (model.track.rail_receptance(omega) + 1.0 / model.track.k_h);
     kc(TAU * p2_hz).im / (2.0 * kc(0.0).re)
+}
+
+/// Why the Levenberg-Marquardt fit stopped, in words for reports (`converged: relative
+/// change of the residual below ftol`, not the solver's debug form).
+fn describe_termination(t: &TerminationReason) -> String {
+    match t {
+        TerminationReason::Converged { ftol, xtol } => match (ftol, xtol) {
+            (true, true) => "converged (residual and parameters settled)".into(),
+            (true, false) => "converged (residual settled)".into(),
+            (false, true) => "converged (parameters settled)".into(),
+            (false, false) => "converged".into(),
+        },
+        TerminationReason::ResidualsZero => "converged (residuals zero)".into(),
+        TerminationReason::Orthogonal => "converged (residuals orthogonal to the Jacobian)".into(),
+        TerminationReason::LostPatience => "stopped: iteration limit reached".into(),
+        TerminationReason::NoImprovementPossible(why) => {
+            format!("stopped: no further improvement possible ({why})")
+        }
+        TerminationReason::Numerical(why) => format!("stopped: numerical failure ({why})"),
+        TerminationReason::User(why) => format!("stopped: {why}"),
+        TerminationReason::NoParameters => "not run: no free parameters".into(),
+        TerminationReason::NoResiduals => "not run: no residuals".into(),
+        TerminationReason::WrongDimensions(why) => format!("not run: {why}"),
+    }
+}
+
+#[cfg(test)]
+mod termination_tests {
+    use super::*;
+
+    #[test]
+    fn termination_reads_as_words_not_debug_output() {
+        let t = describe_termination(&TerminationReason::Converged {
+            ftol: true,
+            xtol: false,
+        });
+        assert_eq!(t, "converged (residual settled)");
+        assert!(!describe_termination(&TerminationReason::LostPatience).contains('{'));
+    }
 }

@@ -37,10 +37,12 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
 
-    /// Write a plot of |H| in dB re 1 (m/s^2)/m against frequency in Hz (log axis), with
-    /// P2 marked (on the discrete track the bay average with its minimum and maximum over
-    /// the wheel's position in the bay): SVG, or PNG if the path ends in .png.
-    #[arg(long, value_name = "PATH")]
+    /// Plot |H| in dB re 1 (m/s^2)/m against frequency in Hz (log axis), with P2 marked
+    /// (on the discrete track the bay average with its minimum and maximum over the
+    /// wheel's position in the bay). A folder (no extension), as for the other commands:
+    /// transfer-function.svg, .png and the .csv behind them; or one file, SVG, or PNG if
+    /// the path ends in .png.
+    #[arg(long, value_name = "DIR|PATH")]
     pub plot: Option<PathBuf>,
 
     /// Lowest frequency of the |H| table and plot, Hz.
@@ -226,8 +228,33 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let track = track_report(&model, args.fmin, args.fmax)?;
 
     if let Some(path) = &args.plot {
-        write_plot(path, &model, &p, args.fmin, args.fmax)?;
-        ctx.progress(format_args!("wrote {}", path.display()));
+        if path.extension().is_some() {
+            write_plot(path, &model, &p, args.fmin, args.fmax)?;
+            ctx.progress(format_args!("wrote {}", path.display()));
+        } else {
+            // A folder, as every other command's --plot: the figure and its CSV.
+            std::fs::create_dir_all(path)
+                .with_context(|| format!("cannot create --plot folder {}", path.display()))?;
+            for ext in ["svg", "png"] {
+                write_plot(
+                    &path.join(format!("transfer-function.{ext}")),
+                    &model,
+                    &p,
+                    args.fmin,
+                    args.fmax,
+                )?;
+            }
+            write_plot_csv(
+                &path.join("transfer-function.csv"),
+                &model,
+                args.fmin,
+                args.fmax,
+            )?;
+            ctx.progress(format_args!(
+                "wrote transfer-function.svg, .png and .csv to {}",
+                path.display()
+            ));
+        }
     }
 
     let db = |h: f64| 20.0 * h.log10();
@@ -365,6 +392,38 @@ fn kind_name(kind: ExtremumKind) -> &'static str {
     }
 }
 
+/// Points of the |H| figure: 200 per decade draws the sharp contact resonance smoothly.
+fn plot_points(fmin: f64, fmax: f64) -> usize {
+    ((fmax / fmin).log10() * 200.0).ceil().max(2.0) as usize
+}
+
+/// The numbers behind the |H| figure: frequency (Hz), |H| (dB re 1 (m/s^2)/m) and, on the
+/// discrete track, its minimum and maximum over the wheel's position in the bay.
+fn write_plot_csv(path: &Path, model: &Model, fmin: f64, fmax: f64) -> anyhow::Result<()> {
+    let discrete = model.track.model == RailModel::Discrete && model.track.supports.is_some();
+    let rows: Vec<(f64, (f64, f64, f64))> =
+        transfer_table(model, fmin, fmax, plot_points(fmin, fmax))
+            .into_iter()
+            .map(|(f, _)| (f, magnitudes(model, f)))
+            .collect();
+    crate::output::write_file(path, "the --plot table", |w| {
+        if discrete {
+            writeln!(w, "f_hz,level_db,bay_min_level_db,bay_max_level_db")?;
+        } else {
+            writeln!(w, "f_hz,level_db")?;
+        }
+        for (f, m) in &rows {
+            let db = |h: f64| 20.0 * h.log10();
+            if discrete {
+                writeln!(w, "{f},{},{},{}", db(m.0), db(m.1), db(m.2))?;
+            } else {
+                writeln!(w, "{f},{}", db(m.0))?;
+            }
+        }
+        Ok(())
+    })
+}
+
 fn write_plot(
     path: &Path,
     model: &Model,
@@ -372,8 +431,7 @@ fn write_plot(
     fmin: f64,
     fmax: f64,
 ) -> anyhow::Result<()> {
-    // 200 points per decade draws the sharp contact resonance smoothly.
-    let points = ((fmax / fmin).log10() * 200.0).ceil().max(2.0) as usize;
+    let points = plot_points(fmin, fmax);
     let discrete = model.track.model == RailModel::Discrete && model.track.supports.is_some();
     let mags: Vec<(f64, (f64, f64, f64))> = transfer_table(model, fmin, fmax, points)
         .into_iter()

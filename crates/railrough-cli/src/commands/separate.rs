@@ -643,8 +643,9 @@ fn text_report(
         if !sec.wheel.floored_m.is_empty() {
             writeln!(
                 s,
-                "  wheel not measurable (mostly rail leak; level is an upper bound) at {:?} m",
-                sec.wheel.floored_m
+                "  wheel not measurable (mostly rail leak; level is an upper bound) in the \
+                 {} m band(s)",
+                metres_list(&sec.wheel.floored_m)
             )?;
         }
         let flagged = warnings(sec);
@@ -652,7 +653,8 @@ fn text_report(
             writeln!(
                 s,
                 "  ! rail content close to a wheel harmonic was probably taken for wheel \
-                 roughness at {flagged:?} m: the rail levels there are low"
+                 roughness in the {} m band(s): the rail levels there are low",
+                metres_list(&flagged)
             )?;
         }
         if args.narrowband {
@@ -704,4 +706,13 @@ fn text_report(
         faults,
     )?;
     Ok(s)
+}
+
+/// Wavelengths for a text line: `0.8, 0.63`.
+fn metres_list(wavelengths_m: &[f64]) -> String {
+    wavelengths_m
+        .iter()
+        .map(|w| format!("{w}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
