@@ -3,6 +3,8 @@
 //! one in an empty directory holding a copy of `examples/`, and must all succeed. Then the
 //! files they wrote are checked against what the example line was built with.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -68,24 +70,20 @@ fn readme_session_runs_as_written_and_maps_the_corrugation() {
     let commands = session_commands(&readme);
     assert!(commands.len() >= 6, "{commands:?}");
 
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::create_dir(dir.path().join("examples")).unwrap();
+    let dir = common::temp_path("readme-session");
+    std::fs::create_dir_all(dir.join("examples")).unwrap();
     for entry in std::fs::read_dir(root.join("examples")).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            std::fs::copy(
-                &path,
-                dir.path().join("examples").join(path.file_name().unwrap()),
-            )
-            .unwrap();
+            std::fs::copy(&path, dir.join("examples").join(path.file_name().unwrap())).unwrap();
         }
     }
     for line in &commands {
-        run_line(line, dir.path());
+        run_line(line, &dir);
     }
 
     // identify: three 124 m sections on the 380 m line, foundation near the simulated one.
-    let track = json(&dir.path().join("track.json"));
+    let track = json(&dir.join("track.json"));
     let sections = track["sections"].as_array().unwrap();
     assert_eq!(sections.len(), 3, "{track}");
     let trusted: Vec<f64> = sections
@@ -104,7 +102,7 @@ fn readme_session_runs_as_written_and_maps_the_corrugation() {
     // background (-1.1 dB in that band) makes 10 lg(10^0.8 + 10^-0.11) = 8.5 dB in every
     // section. 1.5 dB: the derivation's worst band error on exact parameters is 0.4 dB,
     // the identified foundation and the background's random draw add less than 1 dB.
-    let map = json(&dir.path().join("roughness.json"));
+    let map = json(&dir.join("roughness.json"));
     let sections = map["sections"].as_array().unwrap();
     assert_eq!(sections.len(), 6, "{}", sections.len());
     for s in sections {
@@ -120,8 +118,8 @@ fn readme_session_runs_as_written_and_maps_the_corrugation() {
     }
     // The map's figures and table are there.
     for f in ["figures/map.svg", "figures/map-exceedance.svg", "map.csv"] {
-        assert!(dir.path().join(f).is_file(), "{f} written");
+        assert!(dir.join(f).is_file(), "{f} written");
     }
     // separate wrote the wheel spectrum the last derive used.
-    assert!(json(&dir.path().join("wheel.json")).is_object());
+    assert!(json(&dir.join("wheel.json")).is_object());
 }

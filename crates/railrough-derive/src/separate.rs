@@ -177,7 +177,7 @@ impl SeparateSettings {
 }
 
 /// The circumference used, and how it was found.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct CircumferenceReport {
     /// pi D from the model file or the command line, m.
     pub nominal_m: f64,
@@ -211,7 +211,7 @@ pub struct CircumferenceReport {
 /// per revolution of a harmonic (e = 0.02: 64 % of it leaked, the rail band is low; e =
 /// 0.05: only 1.2 % leaked, the warning is cautious); one exactly on a harmonic (e = 0) is
 /// invisible to any synchronous method.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct CombRejection {
     /// Nominal centre wavelength, m.
     pub wavelength_m: f64,
@@ -241,20 +241,20 @@ pub struct CombRejection {
 pub const LEAK_WARNING_DB: f64 = -6.0;
 
 /// Band levels of one component.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ComponentBands {
     pub bands: Vec<BandLevel>,
     /// Bands whose level is a floor, by nominal wavelength, m: for the wheel, where the leak
     /// correction would leave less than [`WHEEL_FLOOR_SHARE`] of the raw estimate (an upper
     /// bound); for the PSD subtraction, where nothing was left ([`PSD_SUBTRACTION_FLOOR_DB`]
     /// below the combined).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub floored_m: Vec<f64>,
 }
 
 /// Narrowband roughness PSDs of a separated section, as derived (no leak correction), in
 /// m^2/(cycle/m) on the wavenumber lines `j dk`, j = 1..
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Default, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct SeparatedNarrowband {
     /// Line spacing, cycles/m (1 / segment length).
     pub dk_cpm: f64,
@@ -1108,6 +1108,20 @@ pub fn plan_separation(
     })
 }
 
+/// The section without its narrowband PSDs unless `settings.keep_narrowband`: memory that
+/// does not grow with the recording, as a long run keeps only the band levels of each
+/// section (about 100 kB of narrowband PSDs less). Both drivers (whole recording and
+/// streamed) apply it.
+fn trim_narrowband(mut s: SeparatedSection, settings: &DeriveSettings) -> SeparatedSection {
+    if !settings.keep_narrowband {
+        s.narrowband = SeparatedNarrowband {
+            dk_cpm: s.narrowband.dk_cpm,
+            ..SeparatedNarrowband::default()
+        };
+    }
+    s
+}
+
 /// Separates consecutive sections of an in-memory recording (in parallel);
 /// `progress(done, total)` is called after each section.
 ///
@@ -1137,7 +1151,10 @@ pub fn separate_recording(
         plan,
         SEPARATION_MARGIN_M,
         progress,
-        |d, span, data, bad| separate_section(d, span, data, bad, model, settings, sep),
+        |d, span, data, bad| {
+            separate_section(d, span, data, bad, model, settings, sep)
+                .map(|s| trim_narrowband(s, settings))
+        },
     )?;
     Ok(Separation {
         settings: *settings,
@@ -1213,22 +1230,8 @@ pub fn separate_stream(
         POSITION_SLACK * settings.segment_length_m,
         sample_rate_hz,
         Box::new(move |d, span, data, bad| {
-            let mut s = separate_section(d, span, data, bad, &model, &settings, &sep)?;
-            if !settings.keep_narrowband {
-                // Memory that does not grow with the recording: a long run keeps only the
-                // band levels of each section (about 100 kB of narrowband PSDs less).
-                let nb = &mut s.narrowband;
-                for v in [
-                    &mut nb.wavelength_m,
-                    &mut nb.rail,
-                    &mut nb.wheel,
-                    &mut nb.combined,
-                    &mut nb.rail_psd_subtraction,
-                ] {
-                    *v = Vec::new();
-                }
-            }
-            Ok(s)
+            separate_section(d, span, data, bad, &model, &settings, &sep)
+                .map(|s| trim_narrowband(s, &settings))
         }),
         Box::new(move |first, covered| plan_separation(first, covered, start_m, &sep, &settings)),
     ))

@@ -221,7 +221,7 @@ impl ReadOptions {
         if let Some(v) = self.constant_speed {
             if !(v.is_finite() && v > 0.0) {
                 return Err(IoError::InvalidOption {
-                    option: "--speed",
+                    option: "speed",
                     value: v,
                     allowed: "> 0 m/s and finite",
                 });
@@ -502,6 +502,8 @@ pub(crate) enum RowSource<R: Read> {
     Csv(LineReader<R>),
     #[cfg(feature = "parquet")]
     Parquet(Box<crate::parquet::BatchRows>),
+    /// Columns in memory: the source and what makes its rows (see [`crate::arrays`]).
+    Arrays(R, crate::arrays::ArrayRowsFn<R>),
 }
 
 impl<R: Read> RowSource<R> {
@@ -510,6 +512,7 @@ impl<R: Read> RowSource<R> {
             RowSource::Csv(lines) => Some(lines),
             #[cfg(feature = "parquet")]
             RowSource::Parquet(_) => None,
+            RowSource::Arrays(..) => None,
         }
     }
 }
@@ -1004,6 +1007,18 @@ impl<R: Read> RecordingReader<R> {
                 }
                 if n > 0 {
                     self.extra_values.extend(&extra[k * n..(k + 1) * n]);
+                }
+            }
+            self.raw_error = error;
+            return Ok(true);
+        }
+        if let RowSource::Arrays(source, next_rows) = &mut self.rows {
+            let Some((rows, error)) = next_rows(source, &self.origin) else {
+                return Ok(false);
+            };
+            for row in rows {
+                if !self.queue_raw(row) {
+                    return Ok(true);
                 }
             }
             self.raw_error = error;

@@ -2,7 +2,7 @@
 //! recording, the model file, a constant speed and the start of the first section.
 
 use crate::commands::{finite_f64, positive_f64};
-use railrough_io::{Channel, ColumnNames, Delimiter, ReadOptions};
+use railrough_io::Delimiter;
 use std::path::PathBuf;
 
 /// Input options shared by `derive`, `identify` and `separate` (flattened into their `Args`;
@@ -70,39 +70,18 @@ fn parse_delimiter(s: &str) -> Result<Delimiter, String> {
 }
 
 impl ColumnArgs {
-    /// The column names asked for.
-    pub fn column_names(&self) -> ColumnNames {
-        ColumnNames {
-            time: self.time_column.clone(),
-            accel: self
-                .accel_column
-                .iter()
-                .map(|s| Channel::parse(s))
-                .collect(),
-            position: self.position_column.clone(),
-            speed: self.speed_column.clone(),
-        }
-    }
-}
-
-impl RecordingArgs {
-    /// The reading options of these arguments: constant speed, columns and delimiter.
+    /// The one acceleration column asked for.
     ///
     /// # Errors
     /// More than one `--accel-column`: the analysis commands process one channel per run.
-    pub fn read_options(&self) -> anyhow::Result<ReadOptions> {
-        if self.columns.accel_column.len() > 1 {
+    pub fn single_accel_column(&self) -> anyhow::Result<Option<String>> {
+        if self.accel_column.len() > 1 {
             anyhow::bail!(
                 "{} --accel-column options given; this command processes one acceleration \
                  channel per run: run it once per channel",
-                self.columns.accel_column.len()
+                self.accel_column.len()
             );
         }
-        Ok(ReadOptions {
-            constant_speed: self.speed,
-            columns: self.columns.column_names(),
-            delimiter: self.columns.delimiter,
-            ..ReadOptions::default()
-        })
+        Ok(self.accel_column.first().cloned())
     }
 }

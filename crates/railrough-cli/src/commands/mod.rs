@@ -13,15 +13,15 @@ pub mod keys;
 pub mod model;
 pub mod network;
 pub mod profile;
-pub mod recording;
 pub mod report;
 pub mod reproduce;
 pub mod separate;
 pub mod simulate;
-pub mod stream;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use railrough::{Event, Progress, StreamStats};
 use std::io::IsTerminal;
+use std::time::{Duration, Instant};
 
 /// Settings shared by all commands (from the global flags).
 #[derive(Debug, Clone, Copy)]
@@ -55,10 +55,49 @@ impl Context {
     }
 }
 
+/// A library error as the command line prints it: options spelled as flags.
+pub fn lib(e: railrough::Error) -> anyhow::Error {
+    anyhow::anyhow!(e.cli_message())
+}
+
+/// A progress callback that prints a line on standard error at most every `every`
+/// (nothing when quiet): rows, recording time and track read, sections done.
+pub fn stderr_progress(ctx: &Context, every: Duration) -> impl FnMut(&Progress) + '_ {
+    let mut last = Instant::now();
+    move |p: &Progress| {
+        if last.elapsed() >= every {
+            last = Instant::now();
+            ctx.progress(format_args!(
+                "  read {:.1} M rows ({:.0} s of recording, {:.0} m of track), {} section(s) done",
+                p.rows as f64 / 1e6,
+                p.elapsed_recording_s,
+                p.position_m,
+                p.sections
+            ));
+        }
+    }
+}
+
+/// The events of a library job as the analysis commands show them: progress every 2 s and
+/// warnings on standard error; what was read (and the fault count) into `read`, printed
+/// once the job has succeeded.
+pub fn events<'a>(
+    ctx: &'a Context,
+    read: &'a mut Option<(StreamStats, usize)>,
+) -> impl FnMut(Event<'_>) + 'a {
+    let mut progress = stderr_progress(ctx, Duration::from_secs(2));
+    move |e: Event<'_>| match e {
+        Event::Progress(p) => progress(p),
+        Event::Warning(w) => ctx.progress(format_args!("warning: {w}")),
+        Event::Read { stats, faults } => *read = Some((stats.clone(), faults)),
+        _ => {}
+    }
+}
+
 /// Writes `text` to standard output. A closed pipe surfaces as
-/// [`crate::output::StdoutClosed`], so `railrough ... | head` ends quietly.
+/// [`crate::stdout::StdoutClosed`], so `railrough ... | head` ends quietly.
 pub fn print_stdout(text: &str) -> anyhow::Result<()> {
-    crate::output::print_stdout(text)
+    crate::stdout::print_stdout(text)
 }
 
 /// Prints `value` as one pretty JSON document on standard output.
@@ -126,11 +165,11 @@ mod tests {
 
     #[test]
     fn only_a_closed_standard_output_is_quiet() {
-        let e = anyhow::anyhow!(crate::output::StdoutClosed).context("writing the table");
-        assert!(crate::output::is_stdout_closed(&e));
+        let e = anyhow::anyhow!(crate::stdout::StdoutClosed).context("writing the table");
+        assert!(crate::stdout::is_stdout_closed(&e));
         // A broken pipe on a file output is an error like any other.
         let file = anyhow::Error::from(std::io::Error::from(std::io::ErrorKind::BrokenPipe))
             .context("cannot write --csv out.csv");
-        assert!(!crate::output::is_stdout_closed(&file));
+        assert!(!crate::stdout::is_stdout_closed(&file));
     }
 }

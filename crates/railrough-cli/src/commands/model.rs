@@ -7,8 +7,8 @@
 //! bay-averaged transfers. The phase is that of H with the bay-averaged rail receptance.
 
 use crate::commands::{positive_f64, print_json, print_stdout, Context};
-use crate::plot::{self, LineStyle, Marker, PlotSpec, Series};
 use anyhow::{bail, Context as _};
+use railrough::plot::{self, LineStyle, Marker, PlotSpec, Series};
 use railrough_dynamics::{
     p2, pinned_pinned_hz, rail_receptance_peaks, seat_resonances, static_track_stiffness,
     transfer_peaks, transfer_table, ExtremumKind, Model, RailModel,
@@ -406,7 +406,7 @@ fn write_plot_csv(path: &Path, model: &Model, fmin: f64, fmax: f64) -> anyhow::R
             .into_iter()
             .map(|(f, _)| (f, magnitudes(model, f)))
             .collect();
-    crate::output::write_file(path, "the --plot table", |w| {
+    railrough::output::write_file(path, "the --plot table", |w| {
         if discrete {
             writeln!(w, "f_hz,level_db,bay_min_level_db,bay_max_level_db")?;
         } else {
@@ -422,6 +422,7 @@ fn write_plot_csv(path: &Path, model: &Model, fmin: f64, fmax: f64) -> anyhow::R
         }
         Ok(())
     })
+    .map_err(crate::commands::lib)
 }
 
 fn write_plot(
@@ -484,11 +485,11 @@ fn write_plot(
         series,
         markers,
     };
-    plot::line_plot(path, &spec)
+    Ok(plot::line_plot(path, &spec)?)
 }
 
 /// Reads and validates a model file (INTERFACE.md "Model file"); the message names the
 /// file, the table and the key at fault.
 pub fn load_model(path: &Path) -> anyhow::Result<Model> {
-    Ok(railrough_io::read_model(path)?)
+    railrough::load_model(path).map_err(super::lib)
 }
