@@ -156,6 +156,7 @@ impl<'a> RecordingReader<ArraySource<'a>> {
         RecordingReader::from_source(
             RowSource::Arrays(source, rows),
             header,
+            crate::text::Delimiter::Comma,
             Origin::default(),
             opts,
             f64::EPSILON,

@@ -286,7 +286,7 @@ pub(crate) fn derive_input(
         keep_narrowband: options.narrowband,
         ..DeriveSettings::default()
     };
-    let opts = read_options(options.speed);
+    let opts = read_options(options.speed, options.columns())?;
     let (mut d, faults, stats) =
         derive_streaming(input, &opts, settings, track, options.start, &mut |p| {
             events(Event::Progress(p))

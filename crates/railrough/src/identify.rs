@@ -240,7 +240,7 @@ pub(crate) fn identify_input(
             cause,
         )
     };
-    let opts = read_options(options.speed);
+    let opts = read_options(options.speed, options.columns())?;
     let (st, fault_list, stats) = stream_recording(
         input,
         &opts,

@@ -40,6 +40,18 @@ pub struct DeriveOptions {
     /// Divide each periodogram line by |H|^2 at the line itself (the paper's Eq. (1)
     /// literally) instead of |H|^2 averaged under the Hann window's spectral kernel.
     pub point_h: bool,
+    /// Name of the recording's time column (s) (default `time_s`).
+    pub time_column: Option<String>,
+    /// Name of the acceleration column (m/s^2), `NAME` or `LABEL=NAME` (default
+    /// `accel_mps2`).
+    pub accel_column: Option<String>,
+    /// Name of the position column (m) (default `position_m`, used when present).
+    pub position_column: Option<String>,
+    /// Name of the speed column (m/s) (default `speed_mps`, used when present).
+    pub speed_column: Option<String>,
+    /// CSV field delimiter: `"comma"`, `"semicolon"`, `"tab"` or `"pipe"` (default: the
+    /// one the header line uses).
+    pub delimiter: Option<String>,
 }
 
 impl Default for DeriveOptions {
@@ -54,6 +66,11 @@ impl Default for DeriveOptions {
             wheel_spectrum: None,
             narrowband: false,
             point_h: false,
+            time_column: None,
+            accel_column: None,
+            position_column: None,
+            speed_column: None,
+            delimiter: None,
         }
     }
 }
@@ -82,6 +99,18 @@ pub struct IdentifyOptions {
     pub fmin: Option<f64>,
     /// Upper edge of a fixed fit window, Hz (with `fmin`).
     pub fmax: Option<f64>,
+    /// Name of the recording's time column (s) (default `time_s`).
+    pub time_column: Option<String>,
+    /// Name of the acceleration column (m/s^2), `NAME` or `LABEL=NAME` (default
+    /// `accel_mps2`).
+    pub accel_column: Option<String>,
+    /// Name of the position column (m) (default `position_m`, used when present).
+    pub position_column: Option<String>,
+    /// Name of the speed column (m/s) (default `speed_mps`, used when present).
+    pub speed_column: Option<String>,
+    /// CSV field delimiter: `"comma"`, `"semicolon"`, `"tab"` or `"pipe"` (default: the
+    /// one the header line uses).
+    pub delimiter: Option<String>,
 }
 
 impl Default for IdentifyOptions {
@@ -96,6 +125,11 @@ impl Default for IdentifyOptions {
             roughness_bands: BandTerm::Steps,
             fmin: None,
             fmax: None,
+            time_column: None,
+            accel_column: None,
+            position_column: None,
+            speed_column: None,
+            delimiter: None,
         }
     }
 }
@@ -125,6 +159,18 @@ pub struct SeparateOptions {
     pub segments: u32,
     /// Include the narrowband roughness PSDs (rail, wheel, combined, PSD-subtraction rail).
     pub narrowband: bool,
+    /// Name of the recording's time column (s) (default `time_s`).
+    pub time_column: Option<String>,
+    /// Name of the acceleration column (m/s^2), `NAME` or `LABEL=NAME` (default
+    /// `accel_mps2`).
+    pub accel_column: Option<String>,
+    /// Name of the position column (m) (default `position_m`, used when present).
+    pub position_column: Option<String>,
+    /// Name of the speed column (m/s) (default `speed_mps`, used when present).
+    pub speed_column: Option<String>,
+    /// CSV field delimiter: `"comma"`, `"semicolon"`, `"tab"` or `"pipe"` (default: the
+    /// one the header line uses).
+    pub delimiter: Option<String>,
 }
 
 impl Default for SeparateOptions {
@@ -140,6 +186,11 @@ impl Default for SeparateOptions {
             segment_length: 4.0,
             segments: 30,
             narrowband: false,
+            time_column: None,
+            accel_column: None,
+            position_column: None,
+            speed_column: None,
+            delimiter: None,
         }
     }
 }
@@ -423,3 +474,29 @@ mod tests {
         }
     }
 }
+
+/// The recording's column names and delimiter as the options name them.
+pub(crate) struct ColumnOptions<'a> {
+    pub(crate) time: &'a Option<String>,
+    pub(crate) accel: &'a Option<String>,
+    pub(crate) position: &'a Option<String>,
+    pub(crate) speed: &'a Option<String>,
+    pub(crate) delimiter: &'a Option<String>,
+}
+
+macro_rules! column_options {
+    ($($t:ty),*) => {$(
+        impl $t {
+            pub(crate) fn columns(&self) -> ColumnOptions<'_> {
+                ColumnOptions {
+                    time: &self.time_column,
+                    accel: &self.accel_column,
+                    position: &self.position_column,
+                    speed: &self.speed_column,
+                    delimiter: &self.delimiter,
+                }
+            }
+        }
+    )*};
+}
+column_options!(DeriveOptions, IdentifyOptions, SeparateOptions);

@@ -50,9 +50,43 @@ pub fn position_source(p: PositionSource) -> String {
     }
 }
 
-/// Reading options with an optional constant speed, m/s.
-pub(crate) fn read_options(speed_mps: Option<f64>) -> ReadOptions {
-    speed_mps.map_or_else(ReadOptions::default, ReadOptions::with_speed)
+/// Reading options with an optional constant speed, m/s, and the recording's column
+/// names and delimiter.
+pub(crate) fn read_options(
+    speed_mps: Option<f64>,
+    columns: crate::options::ColumnOptions<'_>,
+) -> Result<ReadOptions, crate::Error> {
+    let delimiter = match columns.delimiter {
+        None => None,
+        Some(text) => {
+            Some(
+                railrough_io::Delimiter::parse(text).ok_or_else(|| crate::Error::Io {
+                    context: crate::error::Message::text(""),
+                    cause: railrough_io::IoError::InvalidColumns {
+                        origin: railrough_io::Origin::default(),
+                        message: format!(
+                            "delimiter `{text}` is not one of comma, semicolon, tab, pipe"
+                        ),
+                    },
+                })?,
+            )
+        }
+    };
+    Ok(ReadOptions {
+        constant_speed: speed_mps,
+        columns: railrough_io::ColumnNames {
+            time: columns.time.clone(),
+            accel: columns
+                .accel
+                .iter()
+                .map(|s| railrough_io::Channel::parse(s))
+                .collect(),
+            position: columns.position.clone(),
+            speed: columns.speed.clone(),
+        },
+        delimiter,
+        ..ReadOptions::default()
+    })
 }
 
 /// A report as pretty JSON (what the command line prints, without the final line break).

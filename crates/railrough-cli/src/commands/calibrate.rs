@@ -148,6 +148,11 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let model = load_model(&args.input.model)?;
     let options = DeriveOptions {
         speed: args.input.speed,
+        time_column: args.input.columns.time_column.clone(),
+        accel_column: args.input.columns.single_accel_column()?,
+        position_column: args.input.columns.position_column.clone(),
+        speed_column: args.input.columns.speed_column.clone(),
+        delimiter: args.input.columns.delimiter.map(|d| d.name().to_string()),
         start: args.input.start,
         segment_length: args.segment_length,
         segments: args.segments,

@@ -147,6 +147,11 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let model = load_model(&args.input.model)?;
     let options = SeparateOptions {
         speed: args.input.speed,
+        time_column: args.input.columns.time_column.clone(),
+        accel_column: args.input.columns.single_accel_column()?,
+        position_column: args.input.columns.position_column.clone(),
+        speed_column: args.input.columns.speed_column.clone(),
+        delimiter: args.input.columns.delimiter.map(|d| d.name().to_string()),
         start: args.input.start,
         revolutions: args.revolutions,
         wheel_diameter: args.wheel_diameter,
@@ -448,8 +453,9 @@ fn text_report(args: &Args, d: &SeparateReport) -> anyhow::Result<String> {
         if !sec.wheel.floored_m.is_empty() {
             writeln!(
                 s,
-                "  wheel not measurable (mostly rail leak; level is an upper bound) at {:?} m",
-                sec.wheel.floored_m
+                "  wheel not measurable (mostly rail leak; level is an upper bound) in the \
+                 {} m band(s)",
+                metres_list(&sec.wheel.floored_m)
             )?;
         }
         let flagged = &sec.leak_warnings_m;
@@ -457,7 +463,8 @@ fn text_report(args: &Args, d: &SeparateReport) -> anyhow::Result<String> {
             writeln!(
                 s,
                 "  ! rail content close to a wheel harmonic was probably taken for wheel \
-                 roughness at {flagged:?} m: the rail levels there are low"
+                 roughness in the {} m band(s): the rail levels there are low",
+                metres_list(&flagged)
             )?;
         }
         if let (true, Some(nb)) = (args.narrowband, &sec.narrowband) {
@@ -508,4 +515,13 @@ fn text_report(args: &Args, d: &SeparateReport) -> anyhow::Result<String> {
         &d.faults,
     )?;
     Ok(s)
+}
+
+/// Wavelengths for a text line: `0.8, 0.63`.
+fn metres_list(wavelengths_m: &[f64]) -> String {
+    wavelengths_m
+        .iter()
+        .map(|w| format!("{w}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
