@@ -1,0 +1,1153 @@
+"""Rail roughness for a fleet on Apache Spark: ``python -m railrough.spark derive``.
+
+The job reads a Parquet dataset of axle-box samples, one row per sample, derives every run
+with the Rust core inside the Spark workers and writes two Parquet datasets::
+
+    python -m railrough.spark derive --input DATASET --model m.toml --output OUT [--master local[2]]
+
+or, from a notebook with a running session, :func:`derive_dataset`.
+
+Input
+-----
+One row per sample with
+
+=================  =========================================================================
+``run_id``         string (other types are cast to string); groups the samples into runs
+``time_s``         sample time, s (rows of a run may come in any order: they are sorted)
+``accel_mps2``     vertical axle-box acceleration, m/s^2
+``position_m``     distance travelled, m; or
+``speed_mps``      vehicle speed, m/s (used for a run whose ``position_m`` is absent or empty)
+=================  =========================================================================
+
+and, optionally, the run metadata of ``railrough ingest`` (one value per run): ``line``,
+``date`` (YYYY-MM-DD), ``run_time`` or ``time`` (HH:MM[:SS]), ``direction``
+(``increasing``/``decreasing``), ``chainage_start_m`` or ``chainage_start`` (m, the
+chainage of the run's first sample), ``track``, ``vehicle``, ``channel`` and
+``recording``. Other columns are ignored. Hive-partitioned datasets
+(``.../run_id=R17/part-0.parquet``) are read with their partition columns.
+
+Output
+------
+``OUT/bands``: one row per run x section x band, the network-map store's columns
+(``run_id``, ``line``, ``date``, ``run_time``, ``run_timestamp_s``, ``direction``,
+``track``, ``vehicle``, ``channel``, ``recording``, ``chainage_source``,
+``ingested_unix_s``, ``section``, ``start_m``, ``end_m``, ``speed_mps``,
+``speed_min_mps``, ``speed_max_mps``, ``segments_used``, ``excluded_length_m``,
+``foundation_stiffness``, ``foundation_damping``, ``track_source``, ``flags``,
+``wavelength_m``, ``level_db``, ``limit_db``, ``exceedance_db``, ``exceeds_limit``) with
+the same names, types and units, plus ``sleeper_passing`` and the section's chainage
+``section_chainage_start_m`` / ``section_chainage_end_m`` (null without
+``chainage_start_m``). ``section``, ``start_m``, ``end_m`` and every number of a band
+are those of ``railrough derive --json`` on the run's samples (positions in the
+recording's own ``position_m`` coordinate, sections from ``--start`` or the first
+sample): the same numbers to the last digit.
+
+``OUT/runs``: one row per run: ``run_id``, ``status`` (``"ok"`` or ``"failed"``),
+``reason`` (the error message for a failed run, empty for a good one), ``samples``,
+``sections``, ``sections_skipped``, ``faults``, ``skipped_json`` and ``faults_json`` (the
+``skipped`` and ``faults`` lists of ``derive --json``, as JSON text), ``file`` (the input
+file, for a run found unreadable) and the run metadata. A run fails when its data cannot
+give one section (too short, never moving, all faults, time not increasing), when a
+sample column is missing or is not a number, when its metadata is inconsistent, or when its
+file cannot be read; the other runs complete.
+
+Why ``applyInPandas``
+---------------------
+A run's derivation needs the whole run as contiguous arrays sorted by time (the Welch
+sections are cut in metres along the run, and the fault scan looks at neighbouring
+samples). ``groupBy(run).applyInPandas`` gives exactly that: Spark shuffles the samples so
+that each run arrives whole at one Python worker, as Arrow columns converted to numpy
+without a per-row Python object. ``mapInArrow`` would save the pandas step but hands over
+arbitrary batches: the job would have to repartition and sort by run itself and stitch runs
+back together across batches, for no saving in memory (a run must be whole in memory
+either way). Only numeric columns and an integer run key (``xxhash64(run_id)``) travel
+through the shuffle; the string metadata is aggregated once per run and joined back onto the
+(small) band table. Peak memory of a Python worker is therefore about 4 x (number of
+samples of the largest run) x 8 bytes x (number of sample columns) (Arrow buffers, the
+pandas frame, the sorted arrays and the core's own copy).
+
+Nothing native crosses a process boundary: the model goes to the workers as TOML text
+(``railrough.Model.from_toml_str``), the samples as numpy arrays, the results come back as
+plain rows built from ``to_dict()``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+import math
+import os
+import posixpath
+import sys
+import time
+import uuid
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tuple
+from urllib.parse import unquote
+
+import numpy as np
+import pandas as pd
+
+# pyspark warns on every pandas conversion with pandas 3; the job uses plain numeric
+# columns, which it converts correctly.
+warnings.filterwarnings("ignore", message="PySpark does not yet fully support pandas")
+
+__all__ = [
+    "derive_dataset",
+    "derive_run",
+    "DeriveOutput",
+    "main",
+    "SAMPLE_COLUMNS",
+    "META_COLUMNS",
+]
+
+#: The sample columns read from the input (time s, acceleration m/s^2, position m, speed m/s).
+SAMPLE_COLUMNS: Tuple[str, ...] = ("time_s", "accel_mps2", "position_m", "speed_mps")
+
+#: Run metadata: output name -> accepted input names (first found wins).
+META_COLUMNS: Dict[str, Tuple[str, ...]] = {
+    "line": ("line",),
+    "date": ("date",),
+    "run_time": ("run_time", "time"),
+    "direction": ("direction",),
+    "chainage_start_m": ("chainage_start_m", "chainage_start"),
+    "track": ("track",),
+    "vehicle": ("vehicle",),
+    "channel": ("channel",),
+    "recording": ("recording",),
+}
+
+#: A section is flagged "speed_varies" when its segment speeds spread by more than this
+#: fraction of the mean (the network-map store's rule).
+SPEED_SPREAD_FLAG = 0.1
+
+# What a worker returns for one run: one "run" row, and one "band" row per section x band.
+_WORKER_FIELDS: Tuple[Tuple[str, str], ...] = (
+    ("run_key", "long"),
+    ("kind", "string"),
+    ("status", "string"),
+    ("reason", "string"),
+    ("samples", "long"),
+    ("sections", "long"),
+    ("sections_skipped", "long"),
+    ("faults", "long"),
+    ("skipped_json", "string"),
+    ("faults_json", "string"),
+    ("first_position_m", "double"),
+    ("section", "long"),
+    ("start_m", "double"),
+    ("end_m", "double"),
+    ("speed_mps", "double"),
+    ("speed_min_mps", "double"),
+    ("speed_max_mps", "double"),
+    ("segments_used", "long"),
+    ("excluded_length_m", "double"),
+    ("foundation_stiffness", "double"),
+    ("foundation_damping", "double"),
+    ("track_source", "string"),
+    ("flags", "string"),
+    ("wavelength_m", "double"),
+    ("level_db", "double"),
+    ("limit_db", "double"),
+    ("exceedance_db", "double"),
+    ("exceeds_limit", "boolean"),
+    ("sleeper_passing", "boolean"),
+)
+_WORKER_SCHEMA = ", ".join(f"{n} {t}" for n, t in _WORKER_FIELDS)
+_PANDAS_DTYPES = {"long": "Int64", "double": "Float64", "boolean": "boolean", "string": "object"}
+
+#: Columns of OUT/bands, in order (the store's, then the extras).
+BAND_COLUMNS: Tuple[str, ...] = (
+    "run_id",
+    "line",
+    "date",
+    "run_time",
+    "run_timestamp_s",
+    "direction",
+    "track",
+    "vehicle",
+    "channel",
+    "recording",
+    "chainage_source",
+    "ingested_unix_s",
+    "section",
+    "start_m",
+    "end_m",
+    "speed_mps",
+    "speed_min_mps",
+    "speed_max_mps",
+    "segments_used",
+    "excluded_length_m",
+    "foundation_stiffness",
+    "foundation_damping",
+    "track_source",
+    "flags",
+    "wavelength_m",
+    "level_db",
+    "limit_db",
+    "exceedance_db",
+    "exceeds_limit",
+    "sleeper_passing",
+    "section_chainage_start_m",
+    "section_chainage_end_m",
+)
+
+#: Columns of OUT/runs, in order.
+RUN_COLUMNS: Tuple[str, ...] = (
+    "run_id",
+    "status",
+    "reason",
+    "samples",
+    "sections",
+    "sections_skipped",
+    "faults",
+    "skipped_json",
+    "faults_json",
+    "file",
+    "line",
+    "date",
+    "run_time",
+    "direction",
+    "chainage_start_m",
+    "track",
+    "vehicle",
+    "channel",
+    "recording",
+)
+
+# Analysis options of `railrough derive` the job passes on (keyword names of railrough.derive).
+_OPTION_NAMES = ("start", "segment_length", "segments", "overlap", "speed", "point_h")
+
+
+# --------------------------------------------------------------------------------------
+# The worker: one run's samples in, plain rows out (no Spark needed; tested on its own).
+# --------------------------------------------------------------------------------------
+
+_MODELS: Dict[str, Any] = {}
+
+
+def _model(model_toml: str) -> Any:
+    """The model for `model_toml`, parsed once per worker process."""
+    m = _MODELS.get(model_toml)
+    if m is None:
+        import railrough
+
+        m = railrough.Model.from_toml_str(model_toml)
+        _MODELS[model_toml] = m
+    return m
+
+
+def _column(pdf: pd.DataFrame, name: str) -> Optional[np.ndarray]:
+    """A sample column as float64 (nulls as NaN), or None when absent or entirely null."""
+    if name not in pdf.columns:
+        return None
+    col = pd.to_numeric(pdf[name], errors="coerce")
+    values = col.to_numpy(dtype=np.float64, na_value=np.nan)
+    if values.size == 0 or np.isnan(values).all():
+        return None
+    return values
+
+
+def derive_run(
+    pdf: pd.DataFrame, model_toml: str, options: Optional[Dict[str, Any]] = None
+) -> Dict[str, Any]:
+    """Derives one run from its sample rows; returns ``derive --json``'s document as a dict.
+
+    `pdf` holds the run's rows in any order with ``time_s`` (s), ``accel_mps2`` (m/s^2) and
+    ``position_m`` (m) or ``speed_mps`` (m/s); `model_toml` is a model file's text;
+    `options` the keyword options of :func:`railrough.derive` (``start`` m,
+    ``segment_length`` m, ``segments``, ``overlap`` fraction, ``speed`` m/s constant,
+    ``point_h``). Rows are sorted by time (stably) and handed to the core as arrays exactly
+    as a CSV of the same rows in that order would be read, so the result equals the CLI's.
+    Raises ``railrough.InputError`` (a ``ValueError``) for a run that cannot be derived.
+    """
+    import railrough
+
+    options = dict(options or {})
+    if "time_s" not in pdf.columns:
+        raise railrough.InputError("the run has no time_s column")
+    if "accel_mps2" not in pdf.columns:
+        raise railrough.InputError("the run has no accel_mps2 column")
+    t = pd.to_numeric(pdf["time_s"], errors="coerce").to_numpy(
+        dtype=np.float64, na_value=np.nan
+    )
+    missing = int(np.isnan(t).sum())
+    if missing:
+        raise railrough.InputError(
+            f"{missing} of the run's {t.size} samples have no time_s (null or NaN)"
+        )
+    order = np.argsort(t, kind="stable")
+    t = np.ascontiguousarray(t[order])
+    accel = pd.to_numeric(pdf["accel_mps2"], errors="coerce").to_numpy(
+        dtype=np.float64, na_value=np.nan
+    )
+    accel = np.ascontiguousarray(accel[order])
+    kwargs: Dict[str, Any] = {k: v for k, v in options.items() if v is not None}
+    position = _column(pdf, "position_m")
+    speed = _column(pdf, "speed_mps")
+    if position is not None:
+        kwargs["position"] = np.ascontiguousarray(position[order])
+    elif speed is not None:
+        if "speed" in kwargs:
+            raise railrough.InputError(
+                "the run has a speed_mps column and a constant speed was given too"
+            )
+        kwargs["speed"] = np.ascontiguousarray(speed[order])
+    report = railrough.derive(accel, model=_model(model_toml), time=t, **kwargs)
+    return report.to_dict()
+
+
+def _flags(section: Dict[str, Any]) -> str:
+    """The store's section flags: "segments_excluded", "speed_varies" (comma-separated)."""
+    flags = []
+    if section.get("segments_excluded"):
+        flags.append("segments_excluded")
+    v = section.get("speed_mps") or 0.0
+    if v > 0.0 and (section["speed_max_mps"] - section["speed_min_mps"]) / v > SPEED_SPREAD_FLAG:
+        flags.append("speed_varies")
+    return ",".join(flags)
+
+
+def _frame(rows: List[Dict[str, Any]]) -> pd.DataFrame:
+    """The worker's rows as a DataFrame with nullable columns of the worker schema."""
+    data = {}
+    for name, kind in _WORKER_FIELDS:
+        values = [r.get(name) for r in rows]
+        dtype = _PANDAS_DTYPES[kind]
+        if dtype == "object":
+            data[name] = pd.Series(values, dtype=object)
+        else:
+            data[name] = pd.array(values, dtype=dtype)
+    return pd.DataFrame(data)
+
+
+def _run_rows(
+    run_key: int, report: Dict[str, Any], samples: int, first_position_m: float
+) -> List[Dict[str, Any]]:
+    """The rows of a derived run: its status row and one row per section x band."""
+    sections = report.get("sections", [])
+    skipped = report.get("skipped", [])
+    faults = report.get("faults", [])
+    rows: List[Dict[str, Any]] = [
+        {
+            "run_key": run_key,
+            "kind": "run",
+            "status": "ok",
+            "reason": "",
+            "samples": samples,
+            "sections": len(sections),
+            "sections_skipped": len(skipped),
+            "faults": len(faults),
+            "skipped_json": json.dumps(skipped),
+            "faults_json": json.dumps(faults),
+            "first_position_m": first_position_m,
+        }
+    ]
+    for s in sections:
+        common = {
+            "run_key": run_key,
+            "kind": "band",
+            "first_position_m": first_position_m,
+            "section": s["index"],
+            "start_m": s["start_m"],
+            "end_m": s["end_m"],
+            "speed_mps": s["speed_mps"],
+            "speed_min_mps": s["speed_min_mps"],
+            "speed_max_mps": s["speed_max_mps"],
+            "segments_used": s["segments_used"],
+            "excluded_length_m": s["excluded_length_m"],
+            "foundation_stiffness": s["foundation_stiffness"],
+            "foundation_damping": s["foundation_damping"],
+            "track_source": s["track_source"],
+            "flags": _flags(s),
+        }
+        for b in s["bands"]:
+            e = b.get("exceedance_db")
+            rows.append(
+                dict(
+                    common,
+                    wavelength_m=b["wavelength_m"],
+                    level_db=b["level_db"],
+                    limit_db=b.get("limit_db"),
+                    exceedance_db=e,
+                    exceeds_limit=bool(e is not None and e > 0.0),
+                    sleeper_passing=bool(b.get("sleeper_passing", False)),
+                )
+            )
+    return rows
+
+
+def _failed_row(run_key: int, reason: str, samples: int) -> Dict[str, Any]:
+    return {
+        "run_key": run_key,
+        "kind": "run",
+        "status": "failed",
+        "reason": reason,
+        "samples": samples,
+        "sections": 0,
+        "sections_skipped": 0,
+        "faults": 0,
+    }
+
+
+def _reason(err: BaseException) -> str:
+    """The reason recorded for a failed run: an input error's own message (the CLI's), or
+    the exception type and message of anything else."""
+    import railrough
+
+    msg = str(err).strip()
+    if isinstance(err, railrough.InputError):
+        return msg or type(err).__name__
+    return f"{type(err).__name__}: {msg}" if msg else type(err).__name__
+
+
+def _worker(
+    model_toml: str, options: Dict[str, Any]
+) -> Callable[[Tuple[Any, ...], pd.DataFrame], pd.DataFrame]:
+    """The function applied to each run's group: never raises for a bad run."""
+
+    def derive_group(key: Tuple[Any, ...], pdf: pd.DataFrame) -> pd.DataFrame:
+        run_key = int(key[0])
+        n = int(len(pdf))
+        try:
+            report = derive_run(pdf.drop(columns=["run_key"], errors="ignore"), model_toml, options)
+            pos = _column(pdf, "position_m")
+            if pos is not None:
+                t = pd.to_numeric(pdf["time_s"], errors="coerce").to_numpy(np.float64)
+                first = float(pos[int(np.argmin(t))])
+            else:
+                first = 0.0
+            rows = _run_rows(run_key, report, n, first)
+        except Exception as err:  # a bad run never stops the job: it is reported
+            rows = [_failed_row(run_key, _reason(err), n)]
+        return _frame(rows)
+
+    return derive_group
+
+
+# --------------------------------------------------------------------------------------
+# Run metadata: checked on the driver, once per run (the store's rules).
+# --------------------------------------------------------------------------------------
+
+
+def _days_from_civil(y: int, m: int, d: int) -> int:
+    """Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's algorithm)."""
+    y = y - 1 if m <= 2 else y
+    era = y // 400
+    yoe = y - era * 400
+    mp = (m + 9) % 12
+    doy = (153 * mp + 2) // 5 + d - 1
+    doe = yoe * 365 + yoe // 4 - yoe // 100 + doy
+    return era * 146_097 + doe - 719_468
+
+
+def run_timestamp_s(date: str, time_of_day: Optional[str]) -> float:
+    """Seconds since 1970-01-01 UTC of a YYYY-MM-DD date and optional HH:MM[:SS] time, with
+    the network-map store's rules and messages (ValueError on a malformed value)."""
+    parts = date.split("-")
+    bad = ValueError(f"date '{date}' is not a YYYY-MM-DD date")
+    if len(parts) != 3 or [len(p) for p in parts] != [4, 2, 2]:
+        raise bad
+    try:
+        y, m, d = (int(p) for p in parts)
+    except ValueError:
+        raise bad from None
+    leap = (y % 4 == 0 and y % 100 != 0) or y % 400 == 0
+    dim = [31, 29 if leap else 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31]
+    if not 1 <= m <= 12 or d == 0 or d > dim[m - 1]:
+        raise bad
+    secs = float(_days_from_civil(y, m, d)) * 86_400.0
+    if time_of_day:
+        badt = ValueError(f"time '{time_of_day}' is not HH:MM or HH:MM:SS")
+        q = time_of_day.split(":")
+        if not 2 <= len(q) <= 3:
+            raise badt
+        try:
+            h, mi = int(q[0]), int(q[1])
+            s = float(q[2]) if len(q) == 3 else 0.0
+        except ValueError:
+            raise badt from None
+        if h > 23 or mi > 59 or not 0.0 <= s < 61.0:
+            raise badt
+        secs += h * 3600.0 + mi * 60.0 + s
+    return secs
+
+
+def _rust_display(x: float) -> str:
+    """A float as Rust's `{}` prints it (no exponent; integers without a fraction)."""
+    if x == int(x) and abs(x) < 1e16:
+        return str(int(x))
+    r = repr(x)
+    if "e" in r or "E" in r:
+        return format(x, "f").rstrip("0").rstrip(".")
+    return r
+
+
+def check_meta(meta: Dict[str, Any]) -> Tuple[Dict[str, Any], Optional[str]]:
+    """Normalises one run's metadata; returns it with the problem that makes the run fail
+    (None when it is usable). Adds ``run_timestamp_s`` and ``chainage_source``."""
+    out = dict(meta)
+    problem = None
+    date = out.get("date")
+    out["run_timestamp_s"] = None
+    if date:
+        try:
+            out["run_timestamp_s"] = run_timestamp_s(str(date), out.get("run_time") or None)
+        except ValueError as e:
+            problem = str(e)
+    direction = out.get("direction")
+    if direction in (None, ""):
+        out["direction"] = "increasing"
+    elif direction not in ("increasing", "decreasing"):
+        problem = problem or f"direction '{direction}' is neither 'increasing' nor 'decreasing'"
+    c0 = out.get("chainage_start_m")
+    if c0 is not None and not (isinstance(c0, float) and math.isfinite(c0)):
+        problem = problem or f"chainage_start_m '{c0}' is not a finite number"
+        c0 = None
+    out["chainage_source"] = (
+        f"position_m from {_rust_display(c0)} m, {out['direction']}" if c0 is not None else ""
+    )
+    return out, problem
+
+
+# --------------------------------------------------------------------------------------
+# The Spark job.
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class DeriveOutput:
+    """What :func:`derive_dataset` wrote: the two Parquet datasets and their run counts."""
+
+    bands_path: str
+    runs_path: str
+    runs_ok: int
+    runs_failed: int
+    band_rows: int
+    #: The OUT/runs table (one row per run), as pandas.
+    runs: pd.DataFrame
+
+
+def _numeric(dt: Any) -> bool:
+    from pyspark.sql import types as T
+
+    return isinstance(
+        dt,
+        (
+            T.DoubleType,
+            T.FloatType,
+            T.IntegerType,
+            T.LongType,
+            T.ShortType,
+            T.ByteType,
+            T.DecimalType,
+        ),
+    )
+
+
+def _local_name(path: str) -> str:
+    """A path without its URI scheme, percent-decoded (to compare Spark's file names)."""
+    p = unquote(path)
+    if p.startswith("file:"):
+        p = p[len("file:") :]
+        while p.startswith("//"):
+            p = p[1:]
+    return p
+
+
+def _run_id_of_file(path: str) -> str:
+    """The run a file stands for when it cannot be read: its Hive partition value
+    ``run_id=...`` when it has one, else its name without the Parquet extension."""
+    p = _local_name(path)
+    for part in p.split("/"):
+        if part.startswith("run_id="):
+            return unquote(part[len("run_id=") :])
+    name = posixpath.basename(p)
+    for ext in (".snappy.parquet", ".parquet", ".parq", ".pq"):
+        if name.endswith(ext):
+            return name[: -len(ext)]
+    return name
+
+
+def _first_line(err: BaseException) -> str:
+    msg = str(err).strip().splitlines()
+    return msg[0] if msg else type(err).__name__
+
+
+def _normalised(df: Any, problem: Optional[str] = None) -> Any:
+    """The columns the job uses, with the job's types: run_id string, sample columns double
+    (null where absent), metadata strings (chainage double); `_problem` names a sample
+    column that is not a number."""
+    from pyspark.sql import functions as F
+
+    fields = {f.name: f.dataType for f in df.schema.fields}
+    cols = [F.col("run_id").cast("string").alias("run_id")] if "run_id" in fields else [
+        F.lit(None).cast("string").alias("run_id")
+    ]
+    problems = [problem] if problem else []
+    for c in SAMPLE_COLUMNS:
+        if c in fields:
+            if _numeric(fields[c]):
+                cols.append(F.col(c).cast("double").alias(c))
+            else:
+                problems.append(
+                    f"column {c} holds {fields[c].simpleString()} values, not numbers"
+                )
+                cols.append(F.lit(None).cast("double").alias(c))
+        else:
+            cols.append(F.lit(None).cast("double").alias(c))
+    for out, names in META_COLUMNS.items():
+        src = next((n for n in names if n in fields), None)
+        kind = "double" if out == "chainage_start_m" else "string"
+        if src is None:
+            cols.append(F.lit(None).cast(kind).alias(out))
+        elif kind == "double" and not _numeric(fields[src]):
+            cols.append(F.col(src).cast("string").cast("double").alias(out))
+        else:
+            cols.append(F.col(src).cast(kind).alias(out))
+    cols.append(F.lit("; ".join(problems) if problems else None).cast("string").alias("_problem"))
+    cols.append(F.input_file_name().alias("_file"))
+    return df.select(*cols)
+
+
+def _footer_error(spark: Any, path: str) -> Optional[str]:
+    """Why the Parquet footer of `path` cannot be read (None when it can), read on the driver
+    through the Hadoop file system, without a Spark task."""
+    jvm = spark.sparkContext._jvm
+    conf = spark.sparkContext._jsc.hadoopConfiguration()
+    try:
+        hp = jvm.org.apache.hadoop.fs.Path(path)
+        f = jvm.org.apache.parquet.hadoop.util.HadoopInputFile.fromPath(hp, conf)
+        jvm.org.apache.parquet.hadoop.ParquetFileReader.open(f).close()
+        return None
+    except Exception as e:  # Py4JJavaError: the Java exception's message
+        java = getattr(e, "java_exception", None)
+        msg = str(java.getMessage()) if java is not None else _first_line(e)
+        return msg
+
+
+def _list_files(spark: Any, path: str) -> List[str]:
+    """The data files of a dataset (Spark's listing: hidden and `_` files left out)."""
+    listing = spark.read.format("binaryFile").load(path).select("path")
+    return sorted(r[0] for r in listing.collect())
+
+
+def _read_dataset(spark: Any, path: str) -> Tuple[Any, List[Tuple[str, str]], List[str]]:
+    """Reads the samples; returns (normalised DataFrame, unreadable files with the error,
+    the sample columns some file has with numbers).
+
+    The fast path reads every file's footer in parallel and merges the schemas. When the
+    schemas conflict (a column of strings in one file, of doubles in another), files are
+    read one schema at a time, each group normalised on its own, so that a file of the wrong
+    type fails its runs only.
+    """
+    from functools import reduce
+
+    reader = spark.read.option("ignoreCorruptFiles", "true")
+    unreadable: List[Tuple[str, str]] = []
+    try:
+        df = reader.option("mergeSchema", "true").parquet(path)
+        groups = [_normalised(df)]
+        schemas = [df.schema]
+    except Exception as merge_err:  # conflicting schemas, or no readable footer at all
+        files = _list_files(spark, path)
+        if not files:
+            raise ValueError(f"{path}: no data files ({_first_line(merge_err)})") from None
+        by_schema: Dict[str, Tuple[Any, List[str]]] = {}
+        for f in files:
+            err = _footer_error(spark, f)
+            if err is None:
+                try:
+                    schema = spark.read.option("basePath", path).parquet(f).schema
+                except Exception as e:
+                    err = _first_line(e)
+            if err is not None:
+                unreadable.append((f, err))
+                continue
+            key = schema.json()
+            by_schema.setdefault(key, (schema, []))[1].append(f)
+        if not by_schema:
+            raise ValueError(f"{path}: no readable Parquet file") from None
+        schemas = [schema for schema, _ in by_schema.values()]
+        groups = [
+            _normalised(
+                spark.read.schema(schema)
+                .option("basePath", path)
+                .option("ignoreCorruptFiles", "true")
+                .parquet(*fs)
+            )
+            for schema, fs in by_schema.values()
+        ]
+    df = reduce(lambda a, b: a.unionByName(b), groups)
+    present = [
+        c
+        for c in SAMPLE_COLUMNS
+        if any(f.name == c and _numeric(f.dataType) for s in schemas for f in s.fields)
+    ]
+    return df, unreadable, present
+
+
+def _meta_frame(spark: Any, df: Any) -> Tuple[pd.DataFrame, pd.DataFrame]:
+    """Per (file, run) aggregates, collected: the run metadata (first value and number of
+    distinct values of each column), sample counts, problems; and per file its row count."""
+    from pyspark.sql import functions as F
+
+    aggs = [F.count(F.lit(1)).alias("samples"), F.max("_problem").alias("_problem")]
+    for c in META_COLUMNS:
+        # The lowest and highest value: they differ when a run has two values.
+        aggs.append(F.min(c).alias(c))
+        aggs.append(F.max(c).alias(f"_max_{c}"))
+    per = (
+        df.groupBy("_file", "run_id")
+        .agg(*aggs)
+        .withColumn("run_key", F.xxhash64("run_id"))
+        .toPandas()
+    )
+    return per, per.groupby("_file", dropna=False)["samples"].sum().reset_index()
+
+
+def _runs_meta(per: pd.DataFrame) -> Tuple[pd.DataFrame, List[Dict[str, Any]]]:
+    """One row per run from the per-(file, run) aggregates, with its problem (or None), and
+    the failed rows for samples without a run_id."""
+    no_id: List[Dict[str, Any]] = []
+    rows = []
+    for rid, g in per.groupby("run_id", dropna=True, sort=True):
+        meta: Dict[str, Any] = {"run_id": str(rid)}
+        problem = None
+        for c in META_COLUMNS:
+            vals = {
+                v
+                for v in g[c].tolist() + g[f"_max_{c}"].tolist()
+                if v is not None and not (isinstance(v, float) and math.isnan(v))
+            }
+            if len(vals) > 1:
+                shown = ", ".join(repr(v) for v in sorted(vals, key=str)[:2])
+                problem = problem or f"metadata column {c} has more than one value in the run ({shown})"
+            v = next(iter(vals), None)
+            meta[c] = float(v) if c == "chainage_start_m" and v is not None else (
+                None if v is None else str(v)
+            )
+        p = [x for x in g["_problem"].tolist() if isinstance(x, str) and x]
+        if p:
+            problem = p[0]
+        meta, meta_problem = check_meta(meta)
+        meta["samples"] = int(g["samples"].sum())
+        meta["run_key"] = int(g["run_key"].iloc[0])
+        meta["_problem"] = problem or meta_problem
+        rows.append(meta)
+    for _, r in per[per["run_id"].isna()].iterrows():
+        f = str(r["_file"])
+        no_id.append(
+            {
+                "run_id": _run_id_of_file(f),
+                "status": "failed",
+                "reason": f"{int(r['samples'])} samples in {_local_name(f)} have no run_id",
+                "samples": int(r["samples"]),
+                "file": _local_name(f),
+            }
+        )
+    cols = ["run_id", "run_key", "samples", "_problem", "run_timestamp_s", "chainage_source"] + list(META_COLUMNS)
+    return pd.DataFrame(rows, columns=cols), no_id
+
+
+def _write_atomic(spark: Any, df: Any, final: str, overwrite: bool) -> None:
+    """Writes `df` as Parquet under a hidden temporary name beside `final`, then renames it
+    into place (one rename on the Hadoop file system; an older output is removed first when
+    `overwrite`)."""
+    jvm = spark.sparkContext._jvm
+    conf = spark.sparkContext._jsc.hadoopConfiguration()
+    parent, name = posixpath.split(final.rstrip("/"))
+    tmp = posixpath.join(parent, f".{name}.tmp-{uuid.uuid4().hex}")
+    df.write.mode("error").parquet(tmp)
+    src = jvm.org.apache.hadoop.fs.Path(tmp)
+    dst = jvm.org.apache.hadoop.fs.Path(final)
+    fs = dst.getFileSystem(conf)
+    if fs.exists(dst):
+        if not overwrite:
+            fs.delete(src, True)
+            raise FileExistsError(f"{final} exists (use --overwrite to replace it)")
+        fs.delete(dst, True)
+    if not fs.rename(src, dst):
+        raise OSError(f"cannot move {tmp} to {final}")
+
+
+def derive_dataset(
+    spark: Any,
+    input_path: str,
+    model_toml: str,
+    output: str,
+    *,
+    start: Optional[float] = None,
+    segment_length: Optional[float] = None,
+    segments: Optional[int] = None,
+    overlap: Optional[float] = None,
+    speed: Optional[float] = None,
+    point_h: bool = False,
+    overwrite: bool = False,
+    progress: bool = True,
+    partitions: Optional[int] = None,
+) -> DeriveOutput:
+    """Derives every run of the Parquet sample dataset at `input_path` with the model
+    `model_toml` (a model file's TOML text) and writes ``output/bands`` and
+    ``output/runs`` (see the module documentation). Options as ``railrough derive``'s:
+    `start` (m), `segment_length` (m), `segments`, `overlap` (fraction), `speed` (m/s,
+    constant, for runs with neither positions nor speeds), `point_h`.
+
+    Raises ValueError for a bad model or options and when no file of the dataset can be
+    read, FileExistsError when an output exists and not `overwrite`; a bad run is reported
+    in ``output/runs`` and does not stop the job. `progress` prints what is done to standard
+    error. `partitions` bounds the number of partitions the runs are spread over (default:
+    4 x the session's default parallelism; each partition holds whole runs).
+    """
+    t0 = time.monotonic()
+
+    def log(msg: str) -> None:
+        if progress:
+            print(f"railrough.spark: {msg} ({time.monotonic() - t0:.1f} s)", file=sys.stderr)
+
+    from pyspark import StorageLevel
+    from pyspark.sql import functions as F
+
+    import railrough
+
+    _model(model_toml)  # a bad model fails here, on the driver, with the file's message
+    options: Dict[str, Any] = {
+        "start": start,
+        "segment_length": segment_length,
+        "segments": segments,
+        "overlap": overlap,
+        "speed": speed,
+    }
+    if point_h:
+        options["point_h"] = True
+    options = {k: v for k, v in options.items() if v is not None}
+    ingested = time.time()
+    df, unreadable, present = _read_dataset(spark, input_path)
+    per, files_seen = _meta_frame(spark, df)
+    runs_meta, no_id = _runs_meta(per)
+    log(f"read {len(files_seen)} file(s), {len(runs_meta)} run(s), {int(per['samples'].sum())} samples")
+
+    # Files Spark skipped as corrupt on the fast path: listed but gave no row.
+    if not unreadable:
+        seen = {_local_name(f) for f in files_seen["_file"].tolist()}
+        for f in _list_files(spark, input_path):
+            if _local_name(f) not in seen:
+                err = _footer_error(spark, f)
+                if err is not None:
+                    unreadable.append((f, err))
+                elif spark.read.parquet(f).count() > 0:
+                    unreadable.append((f, "its rows could not be read"))
+
+    # Runs whose (part of a) file is unreadable fail as a whole.
+    failed_files: Dict[str, Dict[str, Any]] = {}
+    for f, err in unreadable:
+        rid = _run_id_of_file(f)
+        failed_files.setdefault(
+            rid,
+            {
+                "run_id": rid,
+                "status": "failed",
+                "reason": f"unreadable Parquet file {_local_name(f)}: {err}",
+                "file": _local_name(f),
+            },
+        )
+    if unreadable:
+        log(f"{len(unreadable)} unreadable file(s)")
+    if len(runs_meta):
+        hit = runs_meta["run_id"].isin(list(failed_files))
+        for i in runs_meta.index[hit]:
+            runs_meta.at[i, "_problem"] = failed_files[runs_meta.at[i, "run_id"]]["reason"]
+
+    # Hash collisions of run keys (about n^2 / 2^65): such runs are grouped by run_id.
+    dup = runs_meta["run_key"].duplicated(keep=False) if len(runs_meta) else pd.Series([], dtype=bool)
+    problems = runs_meta[runs_meta["_problem"].notna()]
+    good_keys = runs_meta.loc[runs_meta["_problem"].isna() & ~dup, "run_key"].tolist()
+    collided = runs_meta.loc[runs_meta["_problem"].isna() & dup, "run_id"].tolist()
+
+    worker = _worker(model_toml, options)
+    keyed = df.withColumn("run_key", F.xxhash64("run_id"))
+    results = []
+    if good_keys:
+        keys_df = spark.createDataFrame([(int(k),) for k in good_keys], "run_key long")
+        samples = keyed.join(F.broadcast(keys_df), "run_key", "inner").select("run_key", *present)
+        # One shuffle, into about one partition per run (at most `partitions`): the
+        # grouping below reuses this partitioning.
+        n = max(1, min(len(good_keys), partitions or 4 * spark.sparkContext.defaultParallelism))
+        samples = samples.repartition(n, "run_key")
+        results.append(samples.groupBy("run_key").applyInPandas(worker, _WORKER_SCHEMA))
+    if collided:
+        # Grouped by the string id; the key in the output is the run's index in `collided`.
+        idx = {r: i for i, r in enumerate(collided)}
+        sub = keyed.filter(F.col("run_id").isin(collided)).select("run_id", *present)
+        sub = sub.repartition(len(collided), "run_id")
+
+        def by_id(key: Tuple[Any, ...], pdf: pd.DataFrame) -> pd.DataFrame:
+            out = worker((idx[key[0]],), pdf.drop(columns=["run_id"]))
+            out["run_key"] = pd.array([-1 - idx[key[0]]] * len(out), dtype="Int64")
+            return out
+
+        results.append(sub.groupBy("run_id").applyInPandas(by_id, _WORKER_SCHEMA))
+        for r, i in idx.items():
+            runs_meta.loc[runs_meta["run_id"] == r, "run_key"] = -1 - i
+
+    meta_cols = ["run_key", "run_id", "run_timestamp_s", "chainage_source"] + [
+        c for c in META_COLUMNS
+    ]
+    meta_sdf = spark.createDataFrame(
+        runs_meta[meta_cols].astype(object).where(runs_meta[meta_cols].notna(), None),
+        "run_key long, run_id string, run_timestamp_s double, chainage_source string, "
+        + ", ".join(
+            f"{c} {'double' if c == 'chainage_start_m' else 'string'}" for c in META_COLUMNS
+        ),
+    )
+    bands_path = posixpath.join(output.rstrip("/"), "bands")
+    runs_path = posixpath.join(output.rstrip("/"), "runs")
+
+    run_rows: List[Dict[str, Any]] = []
+    if results:
+        from functools import reduce
+
+        derived = reduce(lambda a, b: a.unionByName(b), results).persist(
+            StorageLevel.MEMORY_AND_DISK
+        )
+        try:
+            bands = _bands(derived.filter(F.col("kind") == "band"), meta_sdf, ingested)
+            _write_atomic(spark, bands, bands_path, overwrite)
+            log(f"derived and wrote {bands_path}")
+            got = derived.filter(F.col("kind") == "run").toPandas()
+        finally:
+            derived.unpersist()
+        key_to_id = dict(zip(runs_meta["run_key"].astype(int), runs_meta["run_id"]))
+        for r in got.to_dict("records"):
+            r = {k: (None if v is pd.NA else v) for k, v in r.items()}
+            r["run_id"] = key_to_id[int(r["run_key"])]
+            run_rows.append(r)
+    else:
+        empty = spark.createDataFrame([], _WORKER_SCHEMA)
+        _write_atomic(spark, _bands(empty, meta_sdf, ingested), bands_path, overwrite)
+    for _, m in problems.iterrows():
+        run_rows.append(
+            {
+                "run_id": m["run_id"],
+                "status": "failed",
+                "reason": m["_problem"],
+                "samples": int(m["samples"]),
+                "sections": 0,
+                "sections_skipped": 0,
+                "faults": 0,
+                "file": failed_files.get(m["run_id"], {}).get("file"),
+            }
+        )
+    known = set(runs_meta["run_id"]) if len(runs_meta) else set()
+    run_rows.extend(v for k, v in failed_files.items() if k not in known)
+    run_rows.extend(no_id)
+    runs = _runs_table(run_rows, runs_meta)
+    _write_atomic(spark, _runs_sdf(spark, runs), runs_path, overwrite)
+    band_rows = int(spark.read.parquet(bands_path).count())
+    log(f"wrote {runs_path}")
+    ok = int((runs["status"] == "ok").sum())
+    return DeriveOutput(bands_path, runs_path, ok, int(len(runs) - ok), band_rows, runs)
+
+
+def _bands(band_rows: Any, meta_sdf: Any, ingested: float) -> Any:
+    """OUT/bands from the workers' band rows and the run metadata."""
+    from pyspark.sql import functions as F
+
+    j = band_rows.join(F.broadcast(meta_sdf), "run_key", "inner")
+    sign = F.when(F.col("direction") == "decreasing", F.lit(-1.0)).otherwise(F.lit(1.0))
+    c0 = F.col("chainage_start_m")
+    ca = c0 + sign * (F.col("start_m") - F.col("first_position_m"))
+    cb = c0 + sign * (F.col("end_m") - F.col("first_position_m"))
+    cols = []
+    for c in BAND_COLUMNS:
+        if c == "ingested_unix_s":
+            cols.append(F.lit(float(ingested)).alias(c))
+        elif c in ("line", "date", "run_time", "track", "vehicle", "channel", "recording"):
+            cols.append(F.coalesce(F.col(c), F.lit("")).alias(c))
+        elif c == "section_chainage_start_m":
+            cols.append(F.least(ca, cb).alias(c))
+        elif c == "section_chainage_end_m":
+            cols.append(F.greatest(ca, cb).alias(c))
+        else:
+            cols.append(F.col(c))
+    return j.select(*cols).sortWithinPartitions("run_id", "section", F.col("wavelength_m").desc())
+
+
+def _runs_table(run_rows: List[Dict[str, Any]], runs_meta: pd.DataFrame) -> pd.DataFrame:
+    """OUT/runs as pandas: the status rows with the run metadata."""
+    meta = {r["run_id"]: r for r in runs_meta.to_dict("records")} if len(runs_meta) else {}
+    out = []
+    for r in run_rows:
+        m = meta.get(r["run_id"], {})
+        row = {c: r.get(c) for c in RUN_COLUMNS}
+        for c in META_COLUMNS:
+            v = m.get(c)
+            row[c] = None if v is None or (isinstance(v, float) and math.isnan(v)) else v
+        row["reason"] = row["reason"] or ""
+        for c in ("samples", "sections", "sections_skipped", "faults"):
+            row[c] = None if row[c] is None else int(row[c])
+        out.append(row)
+    out.sort(key=lambda r: (str(r["run_id"]), r["status"]))
+    return pd.DataFrame(out, columns=list(RUN_COLUMNS))
+
+
+def _runs_sdf(spark: Any, runs: pd.DataFrame) -> Any:
+    """OUT/runs as a one-partition Spark DataFrame (a few rows per run)."""
+    schema = (
+        "run_id string, status string, reason string, samples long, sections long, "
+        "sections_skipped long, faults long, skipped_json string, faults_json string, "
+        "file string, line string, date string, run_time string, direction string, "
+        "chainage_start_m double, track string, vehicle string, channel string, "
+        "recording string"
+    )
+    ints = {"samples", "sections", "sections_skipped", "faults"}
+
+    def value(name: str, v: Any) -> Any:
+        if v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v)):
+            return None
+        if name in ints:
+            return int(v)
+        if name == "chainage_start_m":
+            return float(v)
+        return str(v)
+
+    rows = [
+        tuple(value(n, r[n]) for n in RUN_COLUMNS) for r in runs.to_dict("records")
+    ]
+    return spark.createDataFrame(rows, schema).coalesce(1)
+
+
+# --------------------------------------------------------------------------------------
+# Command line.
+# --------------------------------------------------------------------------------------
+
+
+def _positive(s: str) -> float:
+    v = float(s)
+    if not (math.isfinite(v) and v > 0.0):
+        raise argparse.ArgumentTypeError(f"'{s}' is not a positive finite number")
+    return v
+
+
+def _finite(s: str) -> float:
+    v = float(s)
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"'{s}' is not a finite number")
+    return v
+
+
+def _count(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{s}' is not a whole number") from None
+    if not 1 <= v <= 1_000_000:
+        raise argparse.ArgumentTypeError(f"'{s}' is not in 1..=1000000")
+    return v
+
+
+def _overlap(s: str) -> float:
+    v = float(s)
+    if not (0.0 <= v < 0.95):
+        raise argparse.ArgumentTypeError(f"'{s}' is not a fraction in [0, 0.95)")
+    return v
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m railrough.spark",
+        description="Rail roughness for a fleet of axle-box recordings on Apache Spark.",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    d = sub.add_parser(
+        "derive",
+        help="derive every run of a Parquet sample dataset (one row per sample)",
+        description=(
+            "Derives every run of a Parquet dataset of samples (run_id, time_s, accel_mps2, "
+            "position_m or speed_mps, optional run metadata) as `railrough derive` does and "
+            "writes OUT/bands (one row per run x section x band) and OUT/runs (one row per "
+            "run: status ok/failed and the reason)."
+        ),
+    )
+    d.add_argument("--input", required=True, metavar="DATASET", help="Parquet dataset (file or folder; any Spark/Hadoop path)")
+    d.add_argument("--model", required=True, metavar="M.TOML", help="model file (TOML), read on the driver")
+    d.add_argument("--output", required=True, metavar="OUT", help="output folder: OUT/bands and OUT/runs are written")
+    d.add_argument("--master", metavar="URL", help="Spark master, e.g. local[2] (default: spark-submit's, else local[*])")
+    d.add_argument("--segment-length", type=_positive, metavar="M", help="segment length, m (default 4)")
+    d.add_argument("--segments", type=_count, metavar="N", help="segments per section (default 30)")
+    d.add_argument("--overlap", type=_overlap, metavar="FRACTION", help="overlap of consecutive segments (default 0.5)")
+    d.add_argument("--start", type=_finite, metavar="M", help="start of the first section, m of position (default: each run's first sample)")
+    d.add_argument("--speed", type=_positive, metavar="M/S", help="constant speed for runs with neither position_m nor speed_mps")
+    d.add_argument("--point-h", action="store_true", help="divide by |H|^2 at each line (the paper's Eq. (1) literally)")
+    d.add_argument("--overwrite", action="store_true", help="replace OUT/bands and OUT/runs if they exist")
+    d.add_argument("--partitions", type=_count, metavar="N", help="spread the runs over at most N partitions (default: 4 x the default parallelism)")
+    d.add_argument(
+        "--spark-log-level",
+        default="FATAL",
+        metavar="LEVEL",
+        help="Spark's log level (default FATAL: the job reports bad files and runs itself)",
+    )
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """The command line; returns the exit status (0 done, also with failed runs; 1 the job
+    could not run: bad model, options or dataset; 2 usage error)."""
+    args = _parser().parse_args(argv)
+    try:
+        with open(args.model, encoding="utf-8") as fh:
+            model_toml = fh.read()
+    except OSError as e:
+        print(f"error: cannot read --model {args.model}: {e.strerror or e}", file=sys.stderr)
+        return 1
+    import railrough
+
+    try:
+        _model(model_toml)
+    except Exception as e:
+        print(f"error: --model {args.model}: {e}", file=sys.stderr)
+        return 1
+    from pyspark.sql import SparkSession
+
+    builder = SparkSession.builder.appName("railrough derive")
+    if args.master:
+        builder = builder.master(args.master)
+        if args.master.startswith("local"):
+            # Local workers run this interpreter (where railrough is installed).
+            os.environ.setdefault("PYSPARK_PYTHON", sys.executable)
+    spark = builder.getOrCreate()
+    spark.sparkContext.setLogLevel(args.spark_log_level)
+    try:
+        out = derive_dataset(
+            spark,
+            args.input,
+            model_toml,
+            args.output,
+            start=args.start,
+            segment_length=args.segment_length,
+            segments=args.segments,
+            overlap=args.overlap,
+            speed=args.speed,
+            point_h=args.point_h,
+            overwrite=args.overwrite,
+            partitions=args.partitions,
+        )
+    except (ValueError, FileExistsError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    finally:
+        spark.stop()
+    print(
+        f"{out.runs_ok} run(s) derived, {out.runs_failed} failed; {out.band_rows} band rows "
+        f"in {out.bands_path}, run status in {out.runs_path}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    # Run through the importable module so that the workers unpickle its functions by name.
+    from railrough.spark import main as _main
+
+    sys.exit(_main())
