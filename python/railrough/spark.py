@@ -475,13 +475,14 @@ def run_timestamp_s(date: str, time_of_day: Optional[str]) -> float:
 
 
 def _rust_display(x: float) -> str:
-    """A float as Rust's `{}` prints it (no exponent; integers without a fraction)."""
-    if x == int(x) and abs(x) < 1e16:
-        return str(int(x))
-    r = repr(x)
-    if "e" in r or "E" in r:
-        return format(x, "f").rstrip("0").rstrip(".")
-    return r
+    """A float as Rust's `{}` prints it: the shortest round-trip digits, no exponent, and no
+    fraction for a whole number."""
+    from decimal import Decimal
+
+    text = format(Decimal(repr(float(x))), "f")
+    if "." in text:
+        text = text.rstrip("0").rstrip(".")
+    return text
 
 
 def check_meta(meta: Dict[str, Any]) -> Tuple[Dict[str, Any], Optional[str]]:

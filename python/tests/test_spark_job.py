@@ -22,9 +22,12 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-# scripts/spark-test.sh installs pyspark and a Java runtime; without them these tests are
-# skipped (the Python suite alone does not need Spark).
-pytest.importorskip("pyspark")
+# scripts/spark-test.sh installs pyspark and a Java runtime and requires these tests to run;
+# elsewhere (the Python suite alone does not need Spark) they are skipped without pyspark.
+if os.environ.get("RAILROUGH_SPARK_TESTS") == "required":
+    import pyspark  # noqa: F401
+else:
+    pytest.importorskip("pyspark")
 
 from railrough import spark as rs  # noqa: E402
 

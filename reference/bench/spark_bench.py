@@ -1,0 +1,243 @@
+"""Throughput of the Spark job against the CLI on a fleet of runs.
+
+Writes N synthetic runs of M minutes each (25.6 kHz, 20 m/s; axle-box acceleration of
+smoothed noise plus a 60 Hz tone) as a Parquet dataset, one file per run, one row per
+sample (run_id, time_s, position_m, accel_mps2, line, date), then times
+
+  - `railrough derive` on each run's file in a shell loop (one process per run);
+  - `python -m railrough.spark derive` with --master local[1];
+  - the same with --master local[2];
+
+end to end (JVM start, reading and writing included), and reports samples per second, the
+job's own derive phase (from its progress lines), and the peak memory: for the CLI the
+largest process's peak RSS; for Spark, sampled every 0.2 s from /proc, the JVM (driver and
+executor in local mode) and the Python workers together and apart.
+
+    python3 reference/bench/spark_bench.py [--runs 20] [--minutes 10] [--work DIR]
+
+Needs: the release CLI (`cargo build --release -p railrough-cli`), the railrough Python
+package with pyspark (scripts/spark-test.sh installs them), Linux (/proc). The dataset is
+written to WORK (default: railrough-spark-bench in the temp folder; 20 x 10 min is about
+9 GB) and left there for reruns; delete it afterwards. Both outputs are checked to hold the
+same band levels as the CLI's documents.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+ROOT = Path(__file__).resolve().parents[2]
+MODEL = ROOT / "examples" / "table1.toml"
+FS = 25600.0
+SPEED = 20.0
+
+
+def write_run(path: Path, run_id: str, minutes: float, seed: int) -> int:
+    """One run as Parquet, written in blocks of a million rows; returns the sample count."""
+    n = int(round(minutes * 60.0 * FS))
+    rng = np.random.default_rng(seed)
+    schema = pa.schema(
+        [
+            ("run_id", pa.string()),
+            ("time_s", pa.float64()),
+            ("position_m", pa.float64()),
+            ("accel_mps2", pa.float64()),
+            ("line", pa.string()),
+            ("date", pa.string()),
+        ]
+    )
+    block = 1 << 20
+    carry = 0.0
+    with pq.ParquetWriter(path, schema) as w:
+        for i0 in range(0, n, block):
+            i = np.arange(i0, min(n, i0 + block))
+            t = i / FS
+            white = rng.normal(0.0, 4.0, i.size)
+            # Two-sample average: noise falling off towards the Nyquist frequency.
+            shifted = np.concatenate(([carry], white[:-1]))
+            carry = white[-1]
+            accel = 0.5 * (white + shifted) + 2.0 * np.sin(2 * np.pi * 60.0 * t)
+            w.write_table(
+                pa.table(
+                    {
+                        "run_id": pa.array([run_id] * i.size),
+                        "time_s": t,
+                        "position_m": t * SPEED,
+                        "accel_mps2": accel,
+                        "line": pa.array(["BENCH"] * i.size),
+                        "date": pa.array(["2026-01-15"] * i.size),
+                    },
+                    schema=schema,
+                )
+            )
+    return n
+
+
+class Sampler(threading.Thread):
+    """Peak RSS of a process tree, sampled from /proc: the JVM(s), the Python workers, and
+    their sum."""
+
+    def __init__(self, root_pid: int, period_s: float = 0.2):
+        super().__init__(daemon=True)
+        self.root, self.period = root_pid, period_s
+        self.peak = {"jvm": 0, "python_workers": 0, "python_worker_max": 0, "total": 0}
+        self.stop = threading.Event()
+
+    @staticmethod
+    def _children() -> dict:
+        kids: dict = {}
+        for st in glob.glob("/proc/[0-9]*/stat"):
+            try:
+                with open(st) as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                kids.setdefault(int(fields[1]), []).append(int(st.split("/")[2]))
+            except (OSError, IndexError, ValueError):
+                pass
+        return kids
+
+    @staticmethod
+    def _rss_and_name(pid: int):
+        try:
+            with open(f"/proc/{pid}/status") as f:
+                text = f.read()
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            return 0, ""
+        m = re.search(r"VmRSS:\s+(\d+) kB", text)
+        return (int(m.group(1)) * 1024 if m else 0), cmd
+
+    def run(self):
+        while not self.stop.is_set():
+            kids = self._children()
+            todo, tree = [self.root], []
+            while todo:
+                p = todo.pop()
+                tree.append(p)
+                todo.extend(kids.get(p, []))
+            jvm = workers = wmax = 0
+            for p in tree[1:]:
+                rss, cmd = self._rss_and_name(p)
+                if "java" in cmd.split(" ")[0]:
+                    jvm += rss
+                elif "pyspark" in cmd or "daemon" in cmd or "worker" in cmd:
+                    workers += rss
+                    wmax = max(wmax, rss)
+            for k, v in (("jvm", jvm), ("python_workers", workers), ("python_worker_max", wmax), ("total", jvm + workers)):
+                self.peak[k] = max(self.peak[k], v)
+            time.sleep(self.period)
+
+
+def time_spark(dataset: Path, out: Path, master: str) -> dict:
+    cmd = [
+        sys.executable, "-m", "railrough.spark", "derive", "--input", str(dataset),
+        "--model", str(MODEL), "--output", str(out), "--master", master, "--overwrite",
+    ]
+    env = dict(os.environ, PYSPARK_PYTHON=sys.executable)
+    env.setdefault("PYSPARK_SUBMIT_ARGS", "--driver-memory 4g pyspark-shell")
+    t0 = time.monotonic()
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+    sampler = Sampler(p.pid)
+    sampler.start()
+    _, err = p.communicate()
+    wall = time.monotonic() - t0
+    sampler.stop.set()
+    sampler.join()
+    if p.returncode != 0:
+        raise SystemExit(f"{master}: the job failed:\n{err[-3000:]}")
+    marks = dict(re.findall(r"railrough\.spark: (read|derived)[^(]*\(([\d.]+) s\)", err))
+    derive_s = float(marks["derived"]) - float(marks["read"]) if len(marks) == 2 else None
+    return {"wall_s": wall, "derive_phase_s": derive_s, "peak_rss_bytes": sampler.peak}
+
+
+def time_cli(files: list, out: Path) -> dict:
+    binary = ROOT / "target" / "release" / "railrough"
+    out.mkdir(parents=True, exist_ok=True)
+    loop = (
+        f'for f in "$@"; do "{binary}" -q derive "$f" --model "{MODEL}" --json '
+        f'> "{out}/$(basename "$f" .parquet).json"; done'
+    )
+    t0 = time.monotonic()
+    p = subprocess.Popen(["bash", "-c", loop, "bash", *map(str, files)])
+    # wait4: the rusage of bash and the processes it waited for; ru_maxrss is the largest
+    # single process's peak (kB on Linux).
+    _, status, ru = os.wait4(p.pid, 0)
+    wall = time.monotonic() - t0
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit("the CLI loop failed")
+    return {"wall_s": wall, "peak_rss_bytes": ru.ru_maxrss * 1024}
+
+
+def check_same(cli_dir: Path, spark_out: Path) -> int:
+    import pandas as pd
+
+    bands = pd.read_parquet(spark_out / "bands")
+    n = 0
+    for doc_path in sorted(cli_dir.glob("*.json")):
+        doc = json.loads(doc_path.read_text())
+        mine = bands[bands.run_id == doc_path.stem].sort_values(["section", "wavelength_m"], ascending=[True, False])
+        levels = [b["level_db"] for s in doc["sections"] for b in s["bands"]]
+        if list(mine.level_db) != levels:
+            raise SystemExit(f"{doc_path.stem}: the Spark bands differ from the CLI's")
+        n += len(levels)
+    return n
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", type=int, default=20, help="number of runs (default 20)")
+    ap.add_argument("--minutes", type=float, default=10.0, help="minutes per run (default 10)")
+    ap.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "railrough-spark-bench")
+    ap.add_argument("--json", type=Path, help="also write the results here")
+    a = ap.parse_args()
+    ds = a.work / f"samples-{a.runs}x{a.minutes:g}min"
+    if not (ds / "_COMPLETE").exists():
+        shutil.rmtree(ds, ignore_errors=True)
+        ds.mkdir(parents=True)
+        t0 = time.monotonic()
+        for r in range(a.runs):
+            write_run(ds / f"run{r:03d}.parquet", f"run{r:03d}", a.minutes, seed=r)
+        (ds / "_COMPLETE").write_text("")
+        print(f"wrote {a.runs} runs x {a.minutes:g} min to {ds} in {time.monotonic() - t0:.0f} s", file=sys.stderr)
+    files = sorted(ds.glob("run*.parquet"))
+    samples = a.runs * int(round(a.minutes * 60.0 * FS))
+    results = {"runs": a.runs, "minutes_per_run": a.minutes, "samples": samples, "cores": os.cpu_count()}
+    results["cli_loop"] = time_cli(files, a.work / "cli")
+    for master in ("local[1]", "local[2]"):
+        results[master] = time_spark(ds, a.work / f"out-{master[6]}", master)
+        results[master]["band_levels_checked"] = check_same(a.work / "cli", a.work / f"out-{master[6]}")
+    print(f"{a.runs} runs x {a.minutes:g} min = {samples:,} samples at 25.6 kHz")
+    print(f"{'':12} {'wall s':>8} {'samples/s':>12} {'derive phase s':>15} {'peak RSS':>30}")
+    for k in ("cli_loop", "local[1]", "local[2]"):
+        r = results[k]
+        r["samples_per_s"] = samples / r["wall_s"]
+        peak = r["peak_rss_bytes"]
+        if isinstance(peak, dict):
+            mem = f"JVM {peak['jvm'] / 2**20:.0f} MB, Python {peak['python_workers'] / 2**20:.0f} MB (max {peak['python_worker_max'] / 2**20:.0f})"
+            phase = f"{r['derive_phase_s']:.1f}" if r["derive_phase_s"] else "-"
+        else:
+            mem = f"{peak / 2**20:.0f} MB (largest process)"
+            phase = "-"
+        print(f"{k:12} {r['wall_s']:8.1f} {r['samples_per_s']:12,.0f} {phase:>15} {mem:>30}")
+    if a.json:
+        a.json.write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
