@@ -83,7 +83,7 @@ import sys
 import time
 import uuid
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 from urllib.parse import unquote
 
 import numpy as np
@@ -269,9 +269,7 @@ def derive_run(
         raise railrough.InputError("the run has no time_s column")
     if "accel_mps2" not in pdf.columns:
         raise railrough.InputError("the run has no accel_mps2 column")
-    t = pd.to_numeric(pdf["time_s"], errors="coerce").to_numpy(
-        dtype=np.float64, na_value=np.nan
-    )
+    t = pd.to_numeric(pdf["time_s"], errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
     missing = int(np.isnan(t).sum())
     if missing:
         raise railrough.InputError(
@@ -583,18 +581,18 @@ def _normalised(df: Any, problem: Optional[str] = None) -> Any:
     from pyspark.sql import functions as F
 
     fields = {f.name: f.dataType for f in df.schema.fields}
-    cols = [F.col("run_id").cast("string").alias("run_id")] if "run_id" in fields else [
-        F.lit(None).cast("string").alias("run_id")
-    ]
+    cols = (
+        [F.col("run_id").cast("string").alias("run_id")]
+        if "run_id" in fields
+        else [F.lit(None).cast("string").alias("run_id")]
+    )
     problems = [problem] if problem else []
     for c in SAMPLE_COLUMNS:
         if c in fields:
             if _numeric(fields[c]):
                 cols.append(F.col(c).cast("double").alias(c))
             else:
-                problems.append(
-                    f"column {c} holds {fields[c].simpleString()} values, not numbers"
-                )
+                problems.append(f"column {c} holds {fields[c].simpleString()} values, not numbers")
                 cols.append(F.lit(None).cast("double").alias(c))
         else:
             cols.append(F.lit(None).cast("double").alias(c))
@@ -724,10 +722,14 @@ def _runs_meta(per: pd.DataFrame) -> Tuple[pd.DataFrame, List[Dict[str, Any]]]:
             }
             if len(vals) > 1:
                 shown = ", ".join(repr(v) for v in sorted(vals, key=str)[:2])
-                problem = problem or f"metadata column {c} has more than one value in the run ({shown})"
+                problem = (
+                    problem or f"metadata column {c} has more than one value in the run ({shown})"
+                )
             v = next(iter(vals), None)
-            meta[c] = float(v) if c == "chainage_start_m" and v is not None else (
-                None if v is None else str(v)
+            meta[c] = (
+                float(v)
+                if c == "chainage_start_m" and v is not None
+                else (None if v is None else str(v))
             )
         p = [x for x in g["_problem"].tolist() if isinstance(x, str) and x]
         if p:
@@ -748,8 +750,22 @@ def _runs_meta(per: pd.DataFrame) -> Tuple[pd.DataFrame, List[Dict[str, Any]]]:
                 "file": _local_name(f),
             }
         )
-    cols = ["run_id", "run_key", "samples", "_problem", "run_timestamp_s", "chainage_source"] + list(META_COLUMNS)
+    cols = [
+        "run_id",
+        "run_key",
+        "samples",
+        "_problem",
+        "run_timestamp_s",
+        "chainage_source",
+    ] + list(META_COLUMNS)
     return pd.DataFrame(rows, columns=cols), no_id
+
+
+def _exists(spark: Any, path: str) -> bool:
+    """Whether `path` exists (any Hadoop file system)."""
+    jvm = spark.sparkContext._jvm
+    p = jvm.org.apache.hadoop.fs.Path(path)
+    return bool(p.getFileSystem(spark.sparkContext._jsc.hadoopConfiguration()).exists(p))
 
 
 def _write_atomic(spark: Any, df: Any, final: str, overwrite: bool) -> None:
@@ -810,8 +826,6 @@ def derive_dataset(
     from pyspark import StorageLevel
     from pyspark.sql import functions as F
 
-    import railrough
-
     _model(model_toml)  # a bad model fails here, on the driver, with the file's message
     options: Dict[str, Any] = {
         "start": start,
@@ -823,11 +837,20 @@ def derive_dataset(
     if point_h:
         options["point_h"] = True
     options = {k: v for k, v in options.items() if v is not None}
+    bands_path = posixpath.join(output.rstrip("/"), "bands")
+    runs_path = posixpath.join(output.rstrip("/"), "runs")
+    if not overwrite:
+        for p in (bands_path, runs_path):
+            if _exists(spark, p):
+                raise FileExistsError(f"{p} exists (use --overwrite to replace it)")
     ingested = time.time()
     df, unreadable, present = _read_dataset(spark, input_path)
     per, files_seen = _meta_frame(spark, df)
     runs_meta, no_id = _runs_meta(per)
-    log(f"read {len(files_seen)} file(s), {len(runs_meta)} run(s), {int(per['samples'].sum())} samples")
+    log(
+        f"read {len(files_seen)} file(s), {len(runs_meta)} run(s), "
+        f"{int(per['samples'].sum())} samples"
+    )
 
     # Files Spark skipped as corrupt on the fast path: listed but gave no row.
     if not unreadable:
@@ -861,7 +884,9 @@ def derive_dataset(
             runs_meta.at[i, "_problem"] = failed_files[runs_meta.at[i, "run_id"]]["reason"]
 
     # Hash collisions of run keys (about n^2 / 2^65): such runs are grouped by run_id.
-    dup = runs_meta["run_key"].duplicated(keep=False) if len(runs_meta) else pd.Series([], dtype=bool)
+    dup = (
+        runs_meta["run_key"].duplicated(keep=False) if len(runs_meta) else pd.Series([], dtype=bool)
+    )
     problems = runs_meta[runs_meta["_problem"].notna()]
     good_keys = runs_meta.loc[runs_meta["_problem"].isna() & ~dup, "run_key"].tolist()
     collided = runs_meta.loc[runs_meta["_problem"].isna() & dup, "run_id"].tolist()
@@ -902,9 +927,6 @@ def derive_dataset(
             f"{c} {'double' if c == 'chainage_start_m' else 'string'}" for c in META_COLUMNS
         ),
     )
-    bands_path = posixpath.join(output.rstrip("/"), "bands")
-    runs_path = posixpath.join(output.rstrip("/"), "runs")
-
     run_rows: List[Dict[str, Any]] = []
     if results:
         from functools import reduce
@@ -1013,9 +1035,7 @@ def _runs_sdf(spark: Any, runs: pd.DataFrame) -> Any:
             return float(v)
         return str(v)
 
-    rows = [
-        tuple(value(n, r[n]) for n in RUN_COLUMNS) for r in runs.to_dict("records")
-    ]
+    rows = [tuple(value(n, r[n]) for n in RUN_COLUMNS) for r in runs.to_dict("records")]
     return spark.createDataFrame(rows, schema).coalesce(1)
 
 
@@ -1071,18 +1091,62 @@ def _parser() -> argparse.ArgumentParser:
             "run: status ok/failed and the reason)."
         ),
     )
-    d.add_argument("--input", required=True, metavar="DATASET", help="Parquet dataset (file or folder; any Spark/Hadoop path)")
-    d.add_argument("--model", required=True, metavar="M.TOML", help="model file (TOML), read on the driver")
-    d.add_argument("--output", required=True, metavar="OUT", help="output folder: OUT/bands and OUT/runs are written")
-    d.add_argument("--master", metavar="URL", help="Spark master, e.g. local[2] (default: spark-submit's, else local[*])")
-    d.add_argument("--segment-length", type=_positive, metavar="M", help="segment length, m (default 4)")
+    d.add_argument(
+        "--input",
+        required=True,
+        metavar="DATASET",
+        help="Parquet dataset (file or folder; any Spark/Hadoop path)",
+    )
+    d.add_argument(
+        "--model", required=True, metavar="M.TOML", help="model file (TOML), read on the driver"
+    )
+    d.add_argument(
+        "--output",
+        required=True,
+        metavar="OUT",
+        help="output folder: OUT/bands and OUT/runs are written",
+    )
+    d.add_argument(
+        "--master",
+        metavar="URL",
+        help="Spark master, e.g. local[2] (default: spark-submit's, else local[*])",
+    )
+    d.add_argument(
+        "--segment-length", type=_positive, metavar="M", help="segment length, m (default 4)"
+    )
     d.add_argument("--segments", type=_count, metavar="N", help="segments per section (default 30)")
-    d.add_argument("--overlap", type=_overlap, metavar="FRACTION", help="overlap of consecutive segments (default 0.5)")
-    d.add_argument("--start", type=_finite, metavar="M", help="start of the first section, m of position (default: each run's first sample)")
-    d.add_argument("--speed", type=_positive, metavar="M/S", help="constant speed for runs with neither position_m nor speed_mps")
-    d.add_argument("--point-h", action="store_true", help="divide by |H|^2 at each line (the paper's Eq. (1) literally)")
-    d.add_argument("--overwrite", action="store_true", help="replace OUT/bands and OUT/runs if they exist")
-    d.add_argument("--partitions", type=_count, metavar="N", help="spread the runs over at most N partitions (default: 4 x the default parallelism)")
+    d.add_argument(
+        "--overlap",
+        type=_overlap,
+        metavar="FRACTION",
+        help="overlap of consecutive segments (default 0.5)",
+    )
+    d.add_argument(
+        "--start",
+        type=_finite,
+        metavar="M",
+        help="start of the first section, m of position (default: each run's first sample)",
+    )
+    d.add_argument(
+        "--speed",
+        type=_positive,
+        metavar="M/S",
+        help="constant speed for runs with neither position_m nor speed_mps",
+    )
+    d.add_argument(
+        "--point-h",
+        action="store_true",
+        help="divide by |H|^2 at each line (the paper's Eq. (1) literally)",
+    )
+    d.add_argument(
+        "--overwrite", action="store_true", help="replace OUT/bands and OUT/runs if they exist"
+    )
+    d.add_argument(
+        "--partitions",
+        type=_count,
+        metavar="N",
+        help="spread the runs over at most N partitions (default: 4 x the default parallelism)",
+    )
     d.add_argument(
         "--spark-log-level",
         default="FATAL",
@@ -1102,8 +1166,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except OSError as e:
         print(f"error: cannot read --model {args.model}: {e.strerror or e}", file=sys.stderr)
         return 1
-    import railrough
-
     try:
         _model(model_toml)
     except Exception as e:
@@ -1111,14 +1173,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 1
     from pyspark.sql import SparkSession
 
+    # From a notebook or a test with a session running, the job runs in it (and leaves it).
+    existing = SparkSession.getActiveSession()
     builder = SparkSession.builder.appName("railrough derive")
     if args.master:
         builder = builder.master(args.master)
         if args.master.startswith("local"):
             # Local workers run this interpreter (where railrough is installed).
             os.environ.setdefault("PYSPARK_PYTHON", sys.executable)
-    spark = builder.getOrCreate()
-    spark.sparkContext.setLogLevel(args.spark_log_level)
+    spark = existing or builder.getOrCreate()
+    if existing is None:
+        spark.sparkContext.setLogLevel(args.spark_log_level)
     try:
         out = derive_dataset(
             spark,
@@ -1138,7 +1203,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
     finally:
-        spark.stop()
+        if existing is None:
+            spark.stop()
     print(
         f"{out.runs_ok} run(s) derived, {out.runs_failed} failed; {out.band_rows} band rows "
         f"in {out.bands_path}, run status in {out.runs_path}",

@@ -25,7 +25,7 @@ import pytest
 # scripts/spark-test.sh installs pyspark and a Java runtime and requires these tests to run;
 # elsewhere (the Python suite alone does not need Spark) they are skipped without pyspark.
 if os.environ.get("RAILROUGH_SPARK_TESTS") == "required":
-    import pyspark  # noqa: F401
+    import pyspark  # noqa: F401  (an ImportError here is a failed run, not a skip)
 else:
     pytest.importorskip("pyspark")
 
@@ -123,7 +123,10 @@ def build_dataset(work: Path) -> dict:
     meta1 = _meta("R1", run_time="08:15", direction="increasing", chainage_start=1000.0)
     pq.write_table(_table(r1.iloc[:half], meta1), ds / "r1-a.parquet")
     pq.write_table(_table(r1.iloc[half:], meta1), ds / "r1-b.parquet")
-    csvs["R1"] = (r1, {"time_s": r1.time_s, "position_m": r1.position_m, "accel_mps2": r1.accel_mps2})
+    csvs["R1"] = (
+        r1,
+        {"time_s": r1.time_s, "position_m": r1.position_m, "accel_mps2": r1.accel_mps2},
+    )
 
     # R2: faults (a 20 ms dropout, a burst of NaN samples), rows shuffled, decreasing chainage.
     r2 = _simulate(work, "r2", 25.0, 160.0, 2)
@@ -133,7 +136,10 @@ def build_dataset(work: Path) -> dict:
     meta2 = _meta("R2", date="2026-03-02", direction="decreasing", chainage_start=5000.0)
     shuffled = r2.iloc[rng.permutation(len(r2))]
     pq.write_table(_table(shuffled, meta2), ds / "r2.parquet")
-    csvs["R2"] = (r2, {"time_s": r2.time_s, "position_m": r2.position_m, "accel_mps2": r2.accel_mps2})
+    csvs["R2"] = (
+        r2,
+        {"time_s": r2.time_s, "position_m": r2.position_m, "accel_mps2": r2.accel_mps2},
+    )
 
     # R3: speeds instead of positions (position_m null).
     r3 = _simulate(work, "r3", 18.0, 140.0, 3)
@@ -151,7 +157,10 @@ def build_dataset(work: Path) -> dict:
     # R4: too short for one 62 m section.
     r4 = _simulate(work, "r4", 20.0, 30.0, 4)
     pq.write_table(_table(r4, _meta("R4")), ds / "r4.parquet")
-    csvs["R4"] = (r4, {"time_s": r4.time_s, "position_m": r4.position_m, "accel_mps2": r4.accel_mps2})
+    csvs["R4"] = (
+        r4,
+        {"time_s": r4.time_s, "position_m": r4.position_m, "accel_mps2": r4.accel_mps2},
+    )
 
     # R5: the acceleration stored as text.
     r5 = r4.copy()
@@ -169,15 +178,32 @@ def dataset(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def job(dataset):
-    """`python -m railrough.spark derive` on the dataset, as the README says."""
+def session():
+    """One local[2] session for the module (a JVM start costs tens of seconds)."""
+    from pyspark.sql import SparkSession
+
+    os.environ.setdefault("PYSPARK_PYTHON", sys.executable)
+    s = (
+        SparkSession.builder.master("local[2]")
+        .appName("railrough spark tests")
+        .config("spark.ui.enabled", "false")
+        .config("spark.ui.showConsoleProgress", "false")
+        .config("spark.sql.shuffle.partitions", "4")
+        .getOrCreate()
+    )
+    s.sparkContext.setLogLevel("FATAL")
+    yield s
+    s.stop()
+
+
+@pytest.fixture(scope="module")
+def job(session, dataset):
+    """The command line `derive --input DATASET --model m.toml --output OUT --master
+    local[2]`, run in the test's session (the entry point of `python -m railrough.spark`;
+    `test_module_entry_point_*` runs that as a process)."""
     out = dataset["work"] / "out"
-    env = dict(os.environ, PYSPARK_PYTHON=sys.executable)
-    p = subprocess.run(
+    code = rs.main(
         [
-            sys.executable,
-            "-m",
-            "railrough.spark",
             "derive",
             "--input",
             str(dataset["path"]),
@@ -187,16 +213,11 @@ def job(dataset):
             str(out),
             "--master",
             "local[2]",
-        ],
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=600,
+        ]
     )
-    assert p.returncode == 0, p.stderr[-3000:]
+    assert code == 0
     return {
         "out": out,
-        "stderr": p.stderr,
         "bands": pd.read_parquet(out / "bands"),
         "runs": pd.read_parquet(out / "runs"),
     }
@@ -233,7 +254,9 @@ def _none(v):
 def _assert_bands_equal_cli(bands: pd.DataFrame, doc: dict, run_id: str) -> None:
     """Every section and band of the run equals the CLI's document exactly (== on floats:
     both come from the same float64 computation, the JSON with round-trip digits)."""
-    mine = bands[bands.run_id == run_id].sort_values(["section", "wavelength_m"], ascending=[True, False])
+    mine = bands[bands.run_id == run_id].sort_values(
+        ["section", "wavelength_m"], ascending=[True, False]
+    )
     expected = [(s, b) for s in doc["sections"] for b in s["bands"]]
     assert len(mine) == len(expected) > 0
     for row, (s, b) in zip(mine.itertuples(index=False), expected):
@@ -322,7 +345,7 @@ def test_job_bands_carry_the_run_metadata_and_chainage(job, dataset):
     assert np.allclose(r2.section_chainage_start_m, 5000.0 - (r2.end_m - p0), rtol=0, atol=1e-9)
     assert np.allclose(r2.section_chainage_end_m, 5000.0 - (r2.start_m - p0), rtol=0, atol=1e-9)
     assert set(r2.direction) == {"decreasing"}
-    assert (r2.flags.str.contains("segments_excluded")).any()
+    assert r2["flags"].str.contains("segments_excluded").any()
     assert b[b.run_id == "R3"].section_chainage_start_m.isna().all()
 
 
@@ -339,38 +362,48 @@ def test_job_output_reads_in_duckdb(job):
     )
     assert per_run == job["bands"].groupby("run_id").size().to_dict()
     failed = con.execute(
-        f"select run_id from read_parquet('{out}/runs/*.parquet') where status = 'failed' order by run_id"
+        f"select run_id from read_parquet('{out}/runs/*.parquet') "
+        "where status = 'failed' order by run_id"
     ).fetchall()
     assert [r[0] for r in failed] == ["R4", "R5", "R6"]
 
 
-def test_job_with_a_bad_model_exits_1_naming_it(job, dataset):
-    env = dict(os.environ, PYSPARK_PYTHON=sys.executable)
-    bad_model = dataset["work"] / "bad.toml"
+def test_module_entry_point_exits_1_on_a_bad_model_naming_it(tmp_path):
+    """`python -m railrough.spark` as a process: a bad model stops the job before Spark
+    starts, with one line naming the file (exit 1), and nothing is written."""
+    bad_model = tmp_path / "bad.toml"
     bad_model.write_text("[vehicle]\nwheel_mass = 600.0\n")
     p = subprocess.run(
-        [sys.executable, "-m", "railrough.spark", "derive", "--input", str(dataset["path"]),
-         "--model", str(bad_model), "--output", str(job["out"]), "--master", "local[1]"],
-        capture_output=True, text=True, env=env, timeout=300,
+        [
+            sys.executable,
+            "-m",
+            "railrough.spark",
+            "derive",
+            "--input",
+            str(tmp_path),
+            "--model",
+            str(bad_model),
+            "--output",
+            str(tmp_path / "out"),
+            "--master",
+            "local[1]",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
-    # A bad model stops the job before Spark starts, naming the model file.
     assert p.returncode == 1 and "bad.toml" in p.stderr and "Traceback" not in p.stderr
+    assert not (tmp_path / "out").exists()
 
 
-@pytest.fixture(scope="module")
-def session():
-    from pyspark.sql import SparkSession
-
-    os.environ.setdefault("PYSPARK_PYTHON", sys.executable)
-    s = (
-        SparkSession.builder.master("local[2]")
-        .appName("railrough spark tests")
-        .config("spark.ui.enabled", "false")
-        .config("spark.sql.shuffle.partitions", "4")
-        .getOrCreate()
+def test_module_entry_point_usage_error_exits_2():
+    p = subprocess.run(
+        [sys.executable, "-m", "railrough.spark", "derive", "--input", "x"],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
-    yield s
-    s.stop()
+    assert p.returncode == 2 and "--model" in p.stderr
 
 
 def test_derive_dataset_from_a_session_with_options(session, dataset, tmp_path):
@@ -383,11 +416,15 @@ def test_derive_dataset_from_a_session_with_options(session, dataset, tmp_path):
     model = MODEL.read_text()
     out = rs.derive_dataset(session, str(ds), model, str(tmp_path / "out"), segments=10, start=3.0)
     runs = out.runs.set_index("run_id")
-    assert list(runs.status.sort_index()) == ["ok", "failed", "failed"]
+    # 10 x 4 m sections are 22 m long: the 30 m run R4 has one now.
+    assert runs.status.to_dict() == {"R1": "ok", "R4": "ok", "R6": "failed"}
     assert runs.loc["R6"].reason.startswith("unreadable Parquet file")
     bands = pd.read_parquet(out.bands_path)
     assert out.band_rows == len(bands)
-    _assert_bands_equal_cli(bands, _cli_doc(dataset, "R1", "--segments", "10", "--start", "3.0"), "R1")
+    for rid in ("R1", "R4"):
+        _assert_bands_equal_cli(
+            bands, _cli_doc(dataset, rid, "--segments", "10", "--start", "3.0"), rid
+        )
     # The same output again is refused, and replaced with overwrite=True.
     with pytest.raises(FileExistsError):
         rs.derive_dataset(session, str(ds), model, str(tmp_path / "out"))

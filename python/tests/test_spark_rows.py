@@ -27,7 +27,9 @@ def _recording(speed=20.0, length=70.0, fs=25600.0, seed=5):
     n = int(length / speed * fs)
     rng = np.random.default_rng(seed)
     t = np.arange(n) / fs
-    return pd.DataFrame({"time_s": t, "position_m": t * speed, "accel_mps2": rng.normal(0.0, 3.0, n)})
+    return pd.DataFrame(
+        {"time_s": t, "position_m": t * speed, "accel_mps2": rng.normal(0.0, 3.0, n)}
+    )
 
 
 def _results(d):
@@ -130,7 +132,12 @@ def test_flags_follow_the_store_rule():
 
 @pytest.mark.parametrize(
     "date, tod",
-    [("1970-01-01", None), ("2026-03-01", "08:15"), ("2024-02-29", "23:59:30"), ("1999-12-31", "00:00:01.5")],
+    [
+        ("1970-01-01", None),
+        ("2026-03-01", "08:15"),
+        ("2024-02-29", "23:59:30"),
+        ("1999-12-31", "00:00:01.5"),
+    ],
 )
 def test_run_timestamp_matches_the_calendar(date, tod):
     y, m, d = map(int, date.split("-"))
@@ -144,7 +151,9 @@ def test_run_timestamp_matches_the_calendar(date, tod):
     assert rs.run_timestamp_s(date, tod) == ref
 
 
-@pytest.mark.parametrize("date", ["2026-02-29", "2026-13-01", "26-01-01", "2026/01/01", "2026-1-01"])
+@pytest.mark.parametrize(
+    "date", ["2026-02-29", "2026-13-01", "26-01-01", "2026/01/01", "2026-1-01"]
+)
 def test_bad_dates_give_the_store_message(date):
     with pytest.raises(ValueError, match=f"date '{date}' is not a YYYY-MM-DD date"):
         rs.run_timestamp_s(date, None)
@@ -155,7 +164,10 @@ def test_check_meta_defaults_and_problems():
     assert p is None and m["direction"] == "increasing"
     assert m["chainage_source"] == "position_m from 1250.5 m, increasing"
     m, p = rs.check_meta({"chainage_start_m": 3000.0, "direction": "decreasing"})
-    assert m["chainage_source"] == "position_m from 3000 m, decreasing" and m["run_timestamp_s"] is None
+    assert (
+        m["chainage_source"] == "position_m from 3000 m, decreasing"
+        and m["run_timestamp_s"] is None
+    )
     _, p = rs.check_meta({"direction": "up"})
     assert p == "direction 'up' is neither 'increasing' nor 'decreasing'"
     _, p = rs.check_meta({"date": "2026-02-30"})
@@ -165,7 +177,12 @@ def test_check_meta_defaults_and_problems():
 def test_rust_display_of_chainages():
     # As Rust's `{}` prints an f64 (the store's chainage_source text).
     assert [rs._rust_display(x) for x in (0.0, 1000.0, -12.0, 1250.5, 0.1, 1e-7)] == [
-        "0", "1000", "-12", "1250.5", "0.1", "0.0000001",
+        "0",
+        "1000",
+        "-12",
+        "1250.5",
+        "0.1",
+        "0.0000001",
     ]
 
 
@@ -190,18 +207,49 @@ def test_local_name_strips_the_scheme():
 
 def test_the_command_line_checks_its_options():
     p = rs._parser()
-    args = p.parse_args(["derive", "--input", "d", "--model", "m", "--output", "o", "--segments", "10",
-                         "--segment-length", "2", "--overlap", "0.25", "--start", "-5"])
+    args = p.parse_args(
+        [
+            "derive",
+            "--input",
+            "d",
+            "--model",
+            "m",
+            "--output",
+            "o",
+            "--segments",
+            "10",
+            "--segment-length",
+            "2",
+            "--overlap",
+            "0.25",
+            "--start",
+            "-5",
+        ]
+    )
     assert (args.segments, args.segment_length, args.overlap, args.start) == (10, 2.0, 0.25, -5.0)
-    for bad in (["--segments", "0"], ["--segment-length", "-1"], ["--overlap", "0.95"], ["--start", "nan"]):
+    for bad in (
+        ["--segments", "0"],
+        ["--segment-length", "-1"],
+        ["--overlap", "0.95"],
+        ["--start", "nan"],
+    ):
         with pytest.raises(SystemExit) as e:
             p.parse_args(["derive", "--input", "d", "--model", "m", "--output", "o", *bad])
         assert e.value.code == 2
 
 
 def test_main_exits_1_on_an_unreadable_model(tmp_path, capsys):
-    code = rs.main(["derive", "--input", str(tmp_path), "--model", str(tmp_path / "none.toml"),
-                    "--output", str(tmp_path / "out")])
+    code = rs.main(
+        [
+            "derive",
+            "--input",
+            str(tmp_path),
+            "--model",
+            str(tmp_path / "none.toml"),
+            "--output",
+            str(tmp_path / "out"),
+        ]
+    )
     assert code == 1
     assert "none.toml" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

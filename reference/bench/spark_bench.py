@@ -138,15 +138,31 @@ class Sampler(threading.Thread):
                 elif "pyspark" in cmd or "daemon" in cmd or "worker" in cmd:
                     workers += rss
                     wmax = max(wmax, rss)
-            for k, v in (("jvm", jvm), ("python_workers", workers), ("python_worker_max", wmax), ("total", jvm + workers)):
+            for k, v in (
+                ("jvm", jvm),
+                ("python_workers", workers),
+                ("python_worker_max", wmax),
+                ("total", jvm + workers),
+            ):
                 self.peak[k] = max(self.peak[k], v)
             time.sleep(self.period)
 
 
 def time_spark(dataset: Path, out: Path, master: str) -> dict:
     cmd = [
-        sys.executable, "-m", "railrough.spark", "derive", "--input", str(dataset),
-        "--model", str(MODEL), "--output", str(out), "--master", master, "--overwrite",
+        sys.executable,
+        "-m",
+        "railrough.spark",
+        "derive",
+        "--input",
+        str(dataset),
+        "--model",
+        str(MODEL),
+        "--output",
+        str(out),
+        "--master",
+        master,
+        "--overwrite",
     ]
     env = dict(os.environ, PYSPARK_PYTHON=sys.executable)
     env.setdefault("PYSPARK_SUBMIT_ARGS", "--driver-memory 4g pyspark-shell")
@@ -160,7 +176,7 @@ def time_spark(dataset: Path, out: Path, master: str) -> dict:
     sampler.join()
     if p.returncode != 0:
         raise SystemExit(f"{master}: the job failed:\n{err[-3000:]}")
-    marks = dict(re.findall(r"railrough\.spark: (read|derived)[^(]*\(([\d.]+) s\)", err))
+    marks = dict(re.findall(r"railrough\.spark: (read|derived) .*\(([\d.]+) s\)$", err, re.M))
     derive_s = float(marks["derived"]) - float(marks["read"]) if len(marks) == 2 else None
     return {"wall_s": wall, "derive_phase_s": derive_s, "peak_rss_bytes": sampler.peak}
 
@@ -190,7 +206,9 @@ def check_same(cli_dir: Path, spark_out: Path) -> int:
     n = 0
     for doc_path in sorted(cli_dir.glob("*.json")):
         doc = json.loads(doc_path.read_text())
-        mine = bands[bands.run_id == doc_path.stem].sort_values(["section", "wavelength_m"], ascending=[True, False])
+        mine = bands[bands.run_id == doc_path.stem].sort_values(
+            ["section", "wavelength_m"], ascending=[True, False]
+        )
         levels = [b["level_db"] for s in doc["sections"] for b in s["bands"]]
         if list(mine.level_db) != levels:
             raise SystemExit(f"{doc_path.stem}: the Spark bands differ from the CLI's")
@@ -202,7 +220,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", type=int, default=20, help="number of runs (default 20)")
     ap.add_argument("--minutes", type=float, default=10.0, help="minutes per run (default 10)")
-    ap.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "railrough-spark-bench")
+    ap.add_argument(
+        "--work", type=Path, default=Path(tempfile.gettempdir()) / "railrough-spark-bench"
+    )
     ap.add_argument("--json", type=Path, help="also write the results here")
     a = ap.parse_args()
     ds = a.work / f"samples-{a.runs}x{a.minutes:g}min"
@@ -213,14 +233,24 @@ def main() -> int:
         for r in range(a.runs):
             write_run(ds / f"run{r:03d}.parquet", f"run{r:03d}", a.minutes, seed=r)
         (ds / "_COMPLETE").write_text("")
-        print(f"wrote {a.runs} runs x {a.minutes:g} min to {ds} in {time.monotonic() - t0:.0f} s", file=sys.stderr)
+        print(
+            f"wrote {a.runs} runs x {a.minutes:g} min to {ds} in {time.monotonic() - t0:.0f} s",
+            file=sys.stderr,
+        )
     files = sorted(ds.glob("run*.parquet"))
     samples = a.runs * int(round(a.minutes * 60.0 * FS))
-    results = {"runs": a.runs, "minutes_per_run": a.minutes, "samples": samples, "cores": os.cpu_count()}
+    results = {
+        "runs": a.runs,
+        "minutes_per_run": a.minutes,
+        "samples": samples,
+        "cores": os.cpu_count(),
+    }
     results["cli_loop"] = time_cli(files, a.work / "cli")
     for master in ("local[1]", "local[2]"):
         results[master] = time_spark(ds, a.work / f"out-{master[6]}", master)
-        results[master]["band_levels_checked"] = check_same(a.work / "cli", a.work / f"out-{master[6]}")
+        results[master]["band_levels_checked"] = check_same(
+            a.work / "cli", a.work / f"out-{master[6]}"
+        )
     print(f"{a.runs} runs x {a.minutes:g} min = {samples:,} samples at 25.6 kHz")
     print(f"{'':12} {'wall s':>8} {'samples/s':>12} {'derive phase s':>15} {'peak RSS':>30}")
     for k in ("cli_loop", "local[1]", "local[2]"):
@@ -228,7 +258,11 @@ def main() -> int:
         r["samples_per_s"] = samples / r["wall_s"]
         peak = r["peak_rss_bytes"]
         if isinstance(peak, dict):
-            mem = f"JVM {peak['jvm'] / 2**20:.0f} MB, Python {peak['python_workers'] / 2**20:.0f} MB (max {peak['python_worker_max'] / 2**20:.0f})"
+            mb = {k: v / 2**20 for k, v in peak.items()}
+            mem = (
+                f"JVM {mb['jvm']:.0f} MB, Python {mb['python_workers']:.0f} MB "
+                f"(max {mb['python_worker_max']:.0f})"
+            )
             phase = f"{r['derive_phase_s']:.1f}" if r["derive_phase_s"] else "-"
         else:
             mem = f"{peak / 2**20:.0f} MB (largest process)"
