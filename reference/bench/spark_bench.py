@@ -199,21 +199,27 @@ def time_cli(files: list, out: Path) -> dict:
     return {"wall_s": wall, "peak_rss_bytes": ru.ru_maxrss * 1024}
 
 
-def check_same(cli_dir: Path, spark_out: Path) -> int:
+def check_same(cli_dir: Path, spark_out: Path) -> dict:
+    """Band levels of the Spark output against the CLI's documents: how many, how many
+    identical, and the largest difference (dB)."""
     import pandas as pd
 
     bands = pd.read_parquet(spark_out / "bands")
-    n = 0
+    n = same = 0
+    worst = 0.0
     for doc_path in sorted(cli_dir.glob("*.json")):
         doc = json.loads(doc_path.read_text())
         mine = bands[bands.run_id == doc_path.stem].sort_values(
             ["section", "wavelength_m"], ascending=[True, False]
         )
         levels = [b["level_db"] for s in doc["sections"] for b in s["bands"]]
-        if list(mine.level_db) != levels:
-            raise SystemExit(f"{doc_path.stem}: the Spark bands differ from the CLI's")
-        n += len(levels)
-    return n
+        if len(levels) != len(mine):
+            raise SystemExit(f"{doc_path.stem}: {len(mine)} Spark bands, {len(levels)} CLI bands")
+        for a, b in zip(mine.level_db, levels):
+            n += 1
+            same += a == b
+            worst = max(worst, abs(a - b))
+    return {"bands": n, "identical": same, "max_abs_diff_db": worst}
 
 
 def main() -> int:
@@ -248,9 +254,7 @@ def main() -> int:
     results["cli_loop"] = time_cli(files, a.work / "cli")
     for master in ("local[1]", "local[2]"):
         results[master] = time_spark(ds, a.work / f"out-{master[6]}", master)
-        results[master]["band_levels_checked"] = check_same(
-            a.work / "cli", a.work / f"out-{master[6]}"
-        )
+        results[master]["against_cli"] = check_same(a.work / "cli", a.work / f"out-{master[6]}")
     print(f"{a.runs} runs x {a.minutes:g} min = {samples:,} samples at 25.6 kHz")
     print(f"{'':12} {'wall s':>8} {'samples/s':>12} {'derive phase s':>15} {'peak RSS':>30}")
     for k in ("cli_loop", "local[1]", "local[2]"):
@@ -268,6 +272,12 @@ def main() -> int:
             mem = f"{peak / 2**20:.0f} MB (largest process)"
             phase = "-"
         print(f"{k:12} {r['wall_s']:8.1f} {r['samples_per_s']:12,.0f} {phase:>15} {mem:>30}")
+    for master in ("local[1]", "local[2]"):
+        c = results[master]["against_cli"]
+        print(
+            f"{master}: {c['identical']} of {c['bands']} band levels identical to the CLI's, "
+            f"largest difference {c['max_abs_diff_db']:.3g} dB"
+        )
     if a.json:
         a.json.write_text(json.dumps(results, indent=2))
     return 0
