@@ -56,5 +56,8 @@ echo "== Spark tests (local[2])"
 export PYSPARK_PYTHON="${PYSPARK_PYTHON:-$(command -v "$python")}"
 export RAILROUGH_BIN="${RAILROUGH_BIN:-$PWD/target/release/railrough}"
 export RAILROUGH_SPARK_TESTS=required
-"$python" -m pytest python/tests/test_spark*.py -q -p no:cacheprovider
+# pyspark warns on pandas 3 on every conversion (the job converts plain numeric columns).
+"$python" -m pytest python/tests/test_spark*.py -q -p no:cacheprovider \
+    -W "ignore:PySpark does not yet fully support pandas:FutureWarning" \
+    -W "ignore:The copy keyword is deprecated"
 echo "spark-test.sh: $((SECONDS - start)) s"

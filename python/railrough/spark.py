@@ -43,13 +43,15 @@ recording's own ``position_m`` coordinate, sections from ``--start`` or the firs
 sample): the same numbers to the last digit.
 
 ``OUT/runs``: one row per run: ``run_id``, ``status`` (``"ok"`` or ``"failed"``),
-``reason`` (the error message for a failed run, empty for a good one), ``samples``,
-``sections``, ``sections_skipped``, ``faults``, ``skipped_json`` and ``faults_json`` (the
+``reason`` (the error message for a failed run, empty for a good one),
+``warnings`` (metadata the store would refuse: a malformed date, an unknown direction,
+two values in one run; such a run is still derived), ``samples``, ``sections``,
+``sections_skipped``, ``faults``, ``skipped_json`` and ``faults_json`` (the
 ``skipped`` and ``faults`` lists of ``derive --json``, as JSON text), ``file`` (the input
 file, for a run found unreadable) and the run metadata. A run fails when its data cannot
 give one section (too short, never moving, all faults, time not increasing), when a
-sample column is missing or is not a number, when its metadata is inconsistent, or when its
-file cannot be read; the other runs complete.
+sample column is missing or is not a number, or when its file cannot be read; the other
+runs complete.
 
 Why ``applyInPandas``
 ---------------------
@@ -198,6 +200,7 @@ RUN_COLUMNS: Tuple[str, ...] = (
     "run_id",
     "status",
     "reason",
+    "warnings",
     "samples",
     "sections",
     "sections_skipped",
@@ -483,31 +486,36 @@ def _rust_display(x: float) -> str:
     return text
 
 
-def check_meta(meta: Dict[str, Any]) -> Tuple[Dict[str, Any], Optional[str]]:
-    """Normalises one run's metadata; returns it with the problem that makes the run fail
-    (None when it is usable). Adds ``run_timestamp_s`` and ``chainage_source``."""
+def check_meta(meta: Dict[str, Any]) -> Tuple[Dict[str, Any], List[str]]:
+    """Normalises one run's metadata; returns it with warnings about values the store would
+    refuse (a malformed date or time, an unknown direction, a chainage that is not finite).
+    Metadata never fails a run (the derivation does not depend on it): a malformed value
+    leaves ``run_timestamp_s`` or the chainage null. Adds ``run_timestamp_s`` and
+    ``chainage_source``."""
     out = dict(meta)
-    problem = None
+    warns: List[str] = []
     date = out.get("date")
     out["run_timestamp_s"] = None
     if date:
         try:
             out["run_timestamp_s"] = run_timestamp_s(str(date), out.get("run_time") or None)
         except ValueError as e:
-            problem = str(e)
+            warns.append(str(e))
     direction = out.get("direction")
+    c0 = out.get("chainage_start_m")
     if direction in (None, ""):
         out["direction"] = "increasing"
     elif direction not in ("increasing", "decreasing"):
-        problem = problem or f"direction '{direction}' is neither 'increasing' nor 'decreasing'"
-    c0 = out.get("chainage_start_m")
-    if c0 is not None and not (isinstance(c0, float) and math.isfinite(c0)):
-        problem = problem or f"chainage_start_m '{c0}' is not a finite number"
+        warns.append(f"direction '{direction}' is neither 'increasing' nor 'decreasing'")
         c0 = None
+    if c0 is not None and not (isinstance(c0, float) and math.isfinite(c0)):
+        warns.append(f"chainage_start_m '{c0}' is not a finite number")
+        c0 = None
+    out["chainage_start_m"] = c0
     out["chainage_source"] = (
         f"position_m from {_rust_display(c0)} m, {out['direction']}" if c0 is not None else ""
     )
-    return out, problem
+    return out, warns
 
 
 # --------------------------------------------------------------------------------------
@@ -579,6 +587,7 @@ def _normalised(df: Any, problem: Optional[str] = None) -> Any:
     (null where absent), metadata strings (chainage double); `_problem` names a sample
     column that is not a number."""
     from pyspark.sql import functions as F
+    from pyspark.sql import types as T
 
     fields = {f.name: f.dataType for f in df.schema.fields}
     cols = (
@@ -603,6 +612,10 @@ def _normalised(df: Any, problem: Optional[str] = None) -> Any:
             cols.append(F.lit(None).cast(kind).alias(out))
         elif kind == "double" and not _numeric(fields[src]):
             cols.append(F.col(src).cast("string").cast("double").alias(out))
+        elif out == "date" and isinstance(fields[src], (T.DateType, T.TimestampType)):
+            cols.append(F.date_format(F.col(src), "yyyy-MM-dd").alias(out))
+        elif out == "run_time" and isinstance(fields[src], T.TimestampType):
+            cols.append(F.date_format(F.col(src), "HH:mm:ss").alias(out))
         else:
             cols.append(F.col(src).cast(kind).alias(out))
     cols.append(F.lit("; ".join(problems) if problems else None).cast("string").alias("_problem"))
@@ -714,18 +727,21 @@ def _runs_meta(per: pd.DataFrame) -> Tuple[pd.DataFrame, List[Dict[str, Any]]]:
     for rid, g in per.groupby("run_id", dropna=True, sort=True):
         meta: Dict[str, Any] = {"run_id": str(rid)}
         problem = None
+        warns: List[str] = []
         for c in META_COLUMNS:
             vals = {
                 v
                 for v in g[c].tolist() + g[f"_max_{c}"].tolist()
                 if v is not None and not (isinstance(v, float) and math.isnan(v))
             }
-            if len(vals) > 1:
-                shown = ", ".join(repr(v) for v in sorted(vals, key=str)[:2])
-                problem = (
-                    problem or f"metadata column {c} has more than one value in the run ({shown})"
+            ordered = sorted(vals, key=str)
+            if len(ordered) > 1:
+                shown = ", ".join(repr(v) for v in ordered[:2])
+                warns.append(
+                    f"metadata column {c} has more than one value in the run ({shown}); "
+                    f"the first is used"
                 )
-            v = next(iter(vals), None)
+            v = ordered[0] if ordered else None
             meta[c] = (
                 float(v)
                 if c == "chainage_start_m" and v is not None
@@ -734,10 +750,11 @@ def _runs_meta(per: pd.DataFrame) -> Tuple[pd.DataFrame, List[Dict[str, Any]]]:
         p = [x for x in g["_problem"].tolist() if isinstance(x, str) and x]
         if p:
             problem = p[0]
-        meta, meta_problem = check_meta(meta)
+        meta, meta_warns = check_meta(meta)
         meta["samples"] = int(g["samples"].sum())
         meta["run_key"] = int(g["run_key"].iloc[0])
-        meta["_problem"] = problem or meta_problem
+        meta["_problem"] = problem
+        meta["warnings"] = "; ".join(warns + meta_warns)
         rows.append(meta)
     for _, r in per[per["run_id"].isna()].iterrows():
         f = str(r["_file"])
@@ -755,6 +772,7 @@ def _runs_meta(per: pd.DataFrame) -> Tuple[pd.DataFrame, List[Dict[str, Any]]]:
         "run_key",
         "samples",
         "_problem",
+        "warnings",
         "run_timestamp_s",
         "chainage_source",
     ] + list(META_COLUMNS)
@@ -1008,6 +1026,7 @@ def _runs_table(run_rows: List[Dict[str, Any]], runs_meta: pd.DataFrame) -> pd.D
             v = m.get(c)
             row[c] = None if v is None or (isinstance(v, float) and math.isnan(v)) else v
         row["reason"] = row["reason"] or ""
+        row["warnings"] = m.get("warnings") or ""
         for c in ("samples", "sections", "sections_skipped", "faults"):
             row[c] = None if row[c] is None else int(row[c])
         out.append(row)
@@ -1018,7 +1037,8 @@ def _runs_table(run_rows: List[Dict[str, Any]], runs_meta: pd.DataFrame) -> pd.D
 def _runs_sdf(spark: Any, runs: pd.DataFrame) -> Any:
     """OUT/runs as a one-partition Spark DataFrame (a few rows per run)."""
     schema = (
-        "run_id string, status string, reason string, samples long, sections long, "
+        "run_id string, status string, reason string, warnings string, samples long, "
+        "sections long, "
         "sections_skipped long, faults long, skipped_json string, faults_json string, "
         "file string, line string, date string, run_time string, direction string, "
         "chainage_start_m double, track string, vehicle string, channel string, "

@@ -151,7 +151,8 @@ def build_dataset(work: Path) -> dict:
             "speed_mps": np.full(len(r3), 18.0),
         }
     )
-    pq.write_table(_table(s3, _meta("R3")), ds / "r3.parquet")
+    # A malformed date: a warning in OUT/runs, the run still derived.
+    pq.write_table(_table(s3, _meta("R3", date="2026-13-01")), ds / "r3.parquet")
     csvs["R3"] = (r3, {"time_s": r3.time_s, "speed_mps": s3.speed_mps, "accel_mps2": r3.accel_mps2})
 
     # R4: too short for one 62 m section.
@@ -166,6 +167,11 @@ def build_dataset(work: Path) -> dict:
     r5 = r4.copy()
     r5["accel_mps2"] = r5["accel_mps2"].map(repr)
     pq.write_table(_table(r5, _meta("R5")), ds / "r5.parquet")
+
+    # r7: rows without a run id.
+    r7 = _table(r4.iloc[:1000], _meta("X"))
+    r7 = r7.set_column(r7.schema.get_field_index("run_id"), "run_id", pa.nulls(1000, pa.string()))
+    pq.write_table(r7, ds / "r7.parquet")
 
     # R6: not a Parquet file at all.
     (ds / "R6.parquet").write_bytes(b"PAR1 this is not a parquet file " * 10)
@@ -275,7 +281,9 @@ def test_job_bands_equal_the_cli_derive_json(job, dataset, run_id):
 
 def test_job_runs_report_status_skipped_sections_and_faults_as_the_cli(job, dataset):
     runs = job["runs"].set_index("run_id")
-    assert sorted(runs.index) == ["R1", "R2", "R3", "R4", "R5", "R6"]
+    assert sorted(runs.index) == ["R1", "R2", "R3", "R4", "R5", "R6", "r7"]
+    assert runs.loc["R1"].warnings == ""
+    assert runs.loc["R3"].warnings == "date '2026-13-01' is not a YYYY-MM-DD date"
     for rid in ("R1", "R2", "R3"):
         doc = _cli_doc(dataset, rid)
         r = runs.loc[rid]
@@ -303,6 +311,9 @@ def test_job_reports_bad_runs_with_their_reason(job, dataset):
     assert "accel_mps2" in runs.loc["R5"].reason and "string" in runs.loc["R5"].reason
     assert runs.loc["R6"].reason.startswith("unreadable Parquet file")
     assert runs.loc["R6"].file.endswith("R6.parquet")
+    r7 = runs.loc["r7"]
+    assert r7.status == "failed" and r7.reason.endswith("r7.parquet have no run_id")
+    assert r7.reason.startswith("1000 samples in ")
     assert set(job["bands"].run_id) == {"R1", "R2", "R3"}
 
 
@@ -346,7 +357,8 @@ def test_job_bands_carry_the_run_metadata_and_chainage(job, dataset):
     assert np.allclose(r2.section_chainage_end_m, 5000.0 - (r2.start_m - p0), rtol=0, atol=1e-9)
     assert set(r2.direction) == {"decreasing"}
     assert r2["flags"].str.contains("segments_excluded").any()
-    assert b[b.run_id == "R3"].section_chainage_start_m.isna().all()
+    r3 = b[b.run_id == "R3"]
+    assert r3.section_chainage_start_m.isna().all() and r3.run_timestamp_s.isna().all()
 
 
 def test_job_output_reads_in_duckdb(job):
@@ -365,7 +377,7 @@ def test_job_output_reads_in_duckdb(job):
         f"select run_id from read_parquet('{out}/runs/*.parquet') "
         "where status = 'failed' order by run_id"
     ).fetchall()
-    assert [r[0] for r in failed] == ["R4", "R5", "R6"]
+    assert [r[0] for r in failed] == ["R4", "R5", "R6", "r7"]
 
 
 def test_module_entry_point_exits_1_on_a_bad_model_naming_it(tmp_path):

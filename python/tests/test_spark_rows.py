@@ -159,19 +159,63 @@ def test_bad_dates_give_the_store_message(date):
         rs.run_timestamp_s(date, None)
 
 
-def test_check_meta_defaults_and_problems():
-    m, p = rs.check_meta({"date": "2026-03-01", "chainage_start_m": 1250.5, "direction": None})
-    assert p is None and m["direction"] == "increasing"
+def test_check_meta_defaults_and_warnings():
+    m, w = rs.check_meta({"date": "2026-03-01", "chainage_start_m": 1250.5, "direction": None})
+    assert w == [] and m["direction"] == "increasing"
     assert m["chainage_source"] == "position_m from 1250.5 m, increasing"
-    m, p = rs.check_meta({"chainage_start_m": 3000.0, "direction": "decreasing"})
-    assert (
-        m["chainage_source"] == "position_m from 3000 m, decreasing"
-        and m["run_timestamp_s"] is None
-    )
-    _, p = rs.check_meta({"direction": "up"})
-    assert p == "direction 'up' is neither 'increasing' nor 'decreasing'"
-    _, p = rs.check_meta({"date": "2026-02-30"})
-    assert p == "date '2026-02-30' is not a YYYY-MM-DD date"
+    m, w = rs.check_meta({"chainage_start_m": 3000.0, "direction": "decreasing"})
+    assert m["chainage_source"] == "position_m from 3000 m, decreasing"
+    assert m["run_timestamp_s"] is None
+    # Malformed metadata is a warning (the run is still derived), the value left out.
+    m, w = rs.check_meta({"direction": "up", "chainage_start_m": 5.0})
+    assert w == ["direction 'up' is neither 'increasing' nor 'decreasing'"]
+    assert m["chainage_start_m"] is None and m["chainage_source"] == ""
+    m, w = rs.check_meta({"date": "2026-02-30"})
+    assert w == ["date '2026-02-30' is not a YYYY-MM-DD date"] and m["run_timestamp_s"] is None
+
+
+def test_runs_meta_warns_of_two_values_in_a_run_and_names_samples_without_a_run_id():
+    """The per-(file, run) aggregates as the Spark job collects them (min and max of each
+    metadata column): a run over two files with two lines, and a file of rows without a
+    run id."""
+    base = {c: None for c in rs.META_COLUMNS}
+    base.update({f"_max_{c}": None for c in rs.META_COLUMNS})
+    rows = [
+        dict(
+            base,
+            _file="file:/d/a.parquet",
+            run_id="A",
+            samples=10,
+            _problem=None,
+            line="north",
+            _max_line="north",
+            run_key=1,
+        ),
+        dict(
+            base,
+            _file="file:/d/b.parquet",
+            run_id="A",
+            samples=5,
+            _problem=None,
+            line="south",
+            _max_line="south",
+            run_key=1,
+        ),
+        dict(base, _file="file:/d/c.parquet", run_id=None, samples=7, _problem=None, run_key=None),
+    ]
+    meta, no_id = rs._runs_meta(pd.DataFrame(rows))
+    a = meta.set_index("run_id").loc["A"]
+    assert a.samples == 15 and a.line == "north" and a._problem is None
+    assert "metadata column line has more than one value" in a.warnings
+    assert no_id == [
+        {
+            "run_id": "c",
+            "status": "failed",
+            "reason": "7 samples in /d/c.parquet have no run_id",
+            "samples": 7,
+            "file": "/d/c.parquet",
+        }
+    ]
 
 
 def test_rust_display_of_chainages():
