@@ -54,7 +54,7 @@ cargo build --release --quiet -p railrough-cli
 
 echo "== Spark tests (local[2])"
 export PYSPARK_PYTHON="${PYSPARK_PYTHON:-$(command -v "$python")}"
-export RAILROUGH_BIN="${RAILROUGH_BIN:-$PWD/target/release/railrough}"
+export RAILROUGH_CLI="${RAILROUGH_CLI:-$PWD/target/release/railrough}"
 export RAILROUGH_SPARK_TESTS=required
 # pyspark warns on pandas 3 on every conversion (the job converts plain numeric columns).
 "$python" -m pytest python/tests/test_spark*.py -q -p no:cacheprovider \

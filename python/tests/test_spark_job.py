@@ -52,11 +52,15 @@ foundation_damping = 32.8e3
 
 
 def _binary() -> Path:
-    b = Path(os.environ.get("RAILROUGH_BIN", ROOT / "target" / "release" / "railrough"))
+    b = Path(
+        os.environ.get("RAILROUGH_CLI")
+        or os.environ.get("RAILROUGH_BIN")
+        or ROOT / "target" / "release" / "railrough"
+    )
     if not b.is_file():
         raise RuntimeError(
             f"{b} is missing: build it with `cargo build --release -p railrough-cli` "
-            "(scripts/spark-test.sh does) or set RAILROUGH_BIN"
+            "(scripts/spark-test.sh does) or set RAILROUGH_CLI"
         )
     return b
 
