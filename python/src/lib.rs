@@ -40,11 +40,18 @@ create_exception!(
 /// exits with its input-error status for it too); other operating-system errors are not.
 fn is_input(error: &railrough::Error) -> bool {
     use std::io::ErrorKind;
-    match error {
-        railrough::Error::Read { cause, .. } => matches!(
+    let named_a_bad_path = |cause: &std::io::Error| {
+        matches!(
             cause.kind(),
             ErrorKind::NotFound | ErrorKind::PermissionDenied | ErrorKind::IsADirectory
-        ),
+        )
+    };
+    match error {
+        railrough::Error::Read { cause, .. } => named_a_bad_path(cause),
+        railrough::Error::Io {
+            cause: railrough_io::IoError::Read { source, .. },
+            ..
+        } => named_a_bad_path(source),
         other => other.is_input(),
     }
 }

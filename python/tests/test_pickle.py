@@ -3,6 +3,7 @@ Spark) and come back equal."""
 
 from __future__ import annotations
 
+import multiprocessing
 import pickle
 from concurrent.futures import ProcessPoolExecutor
 
@@ -51,6 +52,8 @@ def _derive_in_child(path, model):
 
 def test_result_and_model_cross_a_process_boundary(recording_path, model_path, results):
     model = railrough.Model.from_toml(model_path)
-    with ProcessPoolExecutor(max_workers=1) as pool:
+    # spawn, not fork: the parent's native thread pool does not survive a fork.
+    spawn = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=1, mp_context=spawn) as pool:
         from_child = pool.submit(_derive_in_child, str(recording_path), model).result()
     assert from_child == results[0]
