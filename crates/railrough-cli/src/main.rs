@@ -59,7 +59,7 @@ enum Commands {
     Report(commands::network::report::Args),
     /// Run the paper's experiments end to end on built-in defaults (Table 1, ISO 3095:2013
     /// roughness, seeded) and write figures, tables and summary.json.
-    Reproduce(commands::reproduce::Args),
+    Reproduce(commands::paper::Args),
     /// Wheel and rail roughness separated by synchronous averaging over whole wheel
     /// revolutions (paper Section 5), with the circumference estimated from the recording.
     Separate(commands::separate::Args),
@@ -83,7 +83,7 @@ impl Commands {
             Commands::Profile(args) => commands::profile::run(args, ctx),
             Commands::Plan(args) => commands::network::plan::run(args, ctx),
             Commands::Report(args) => commands::network::report::run(args, ctx),
-            Commands::Reproduce(args) => commands::reproduce::run(args, ctx),
+            Commands::Reproduce(args) => commands::paper::run(args, ctx),
             Commands::Separate(args) => commands::separate::run(args, ctx),
             Commands::Simulate(args) => commands::simulate::run(args, ctx),
             Commands::Trend(args) => commands::network::trend::run(args, ctx),

@@ -399,7 +399,7 @@ mod tests {
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
         let e = Error::Io {
             context: Message::text("cannot use recording r.csv"),
-            cause: IoError::System {
+            cause: IoError::Read {
                 origin: railrough_io::Origin::default(),
                 source: io,
             },

@@ -70,6 +70,10 @@
 //! # Ok::<(), railrough::Error>(())
 //! ```
 
+// Errors carry the reader's or the pipeline's error with its values (up to about 140 bytes)
+// and occur at most once per job, so they are returned unboxed.
+#![allow(clippy::result_large_err)]
+
 mod derive;
 pub mod error;
 mod files;

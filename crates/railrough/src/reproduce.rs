@@ -358,7 +358,7 @@ pub fn reproduce(
         table2,
         fig2b,
         fig3,
-        seed: seed,
+        seed,
         runtime_s: t0.elapsed().as_secs_f64(),
     };
     let json = serde_json::to_string_pretty(&summary)?;

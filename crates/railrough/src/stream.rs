@@ -2,7 +2,7 @@
 //! read in chunks and each section is derived, identified or separated as soon as its
 //! samples and faults are complete, so memory stays bounded by a few sections and a chunk
 //! whatever the recording's length. The result is the whole-file loader's
-//! ([`crate::recording::load`] then `derive_recording`): positions are clamped to the
+//! (the test-only `recording::load` then `derive_recording`): positions are clamped to the
 //! furthest point reached and faults become the same excluded runs.
 
 use railrough_derive::{BadRange, Derivation, DeriveSettings, StreamDeriver, TrackSource};

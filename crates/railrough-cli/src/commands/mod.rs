@@ -11,9 +11,9 @@ pub mod derive;
 pub mod identify;
 pub mod model;
 pub mod network;
+pub mod paper;
 pub mod profile;
 pub mod report;
-pub mod reproduce;
 pub mod separate;
 pub mod simulate;
 
