@@ -12,9 +12,9 @@ pub mod identify;
 pub mod keys;
 pub mod model;
 pub mod network;
+pub mod paper;
 pub mod profile;
 pub mod report;
-pub mod reproduce;
 pub mod separate;
 pub mod simulate;
 
