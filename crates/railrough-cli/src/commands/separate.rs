@@ -464,7 +464,7 @@ fn text_report(args: &Args, d: &SeparateReport) -> anyhow::Result<String> {
                 s,
                 "  ! rail content close to a wheel harmonic was probably taken for wheel \
                  roughness in the {} m band(s): the rail levels there are low",
-                metres_list(&flagged)
+                metres_list(flagged)
             )?;
         }
         if let (true, Some(nb)) = (args.narrowband, &sec.narrowband) {
