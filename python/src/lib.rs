@@ -47,7 +47,7 @@ fn is_input(error: &railrough::Error) -> bool {
         )
     };
     match error {
-        railrough::Error::Read { cause, .. } => named_a_bad_path(cause),
+        railrough::Error::System { cause, .. } => named_a_bad_path(cause),
         railrough::Error::Io {
             cause: railrough_io::IoError::Read { source, .. },
             ..
