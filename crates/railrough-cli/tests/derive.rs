@@ -1,4 +1,4 @@
-//! End-to-end tests of `railrough derive`: the JSON contract (INTERFACE.md), the roughness
+//! End-to-end tests of `railrough derive`: the documented JSON, the roughness
 //! map and figures, the track and wheel options, and clean handling of faulty recordings.
 //!
 //! The recordings are written by the tests: white-noise acceleration (a seeded xorshift)
@@ -166,7 +166,7 @@ fn json_has_the_interface_shape_and_the_library_numbers() {
         // Positions are i * 20 / fs exactly as printed: the speed is 20 m/s to rounding.
         assert!((f(&s["speed_mps"]) - 20.0).abs() < 1e-9);
         let bands = s["bands"].as_array().unwrap();
-        // INTERFACE.md: 1 m down to 4 mm at 20 m/s and 25.6 kHz (25 bands).
+        // the documented range: 1 m down to 4 mm at 20 m/s and 25.6 kHz (25 bands).
         assert_eq!(bands.len(), 25);
         assert!((f(&bands[0]["wavelength_m"]) - 1.0).abs() < 1e-12);
         assert!((f(&bands[24]["wavelength_m"]) - 0.004).abs() < 1e-12);

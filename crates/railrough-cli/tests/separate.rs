@@ -1,4 +1,4 @@
-//! End-to-end tests of `railrough separate`: the JSON contract (INTERFACE.md), the stored
+//! End-to-end tests of `railrough separate`: the documented JSON, the stored
 //! wheel spectrum, the figures, and clean failures.
 //!
 //! The recording is simulated by the library in the test (Table 1 at 20 m/s and 25.6 kHz,

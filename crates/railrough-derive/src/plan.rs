@@ -22,7 +22,7 @@ pub struct DeriveSettings {
     /// reported (default 0.5); the others are excluded and listed.
     pub min_segment_fraction: f64,
     /// The shortest reported band must have its short-wavelength edge at least this many
-    /// samples long at the section's mean speed (default 4, INTERFACE.md).
+    /// samples long at the section's mean speed (default 4, the documented band range).
     pub samples_per_wavelength: f64,
     /// Divide each periodogram line by |H|^2 averaged under the Hann window's spectral
     /// kernel instead of its value at the line (default true; see

@@ -150,7 +150,7 @@ fn section_error_db(d: &Derivation, i: usize, rail: &Profile, name: &str) -> f64
     err
 }
 
-/// The band range INTERFACE.md fixes: from a quarter of the segment length down to the
+/// The documented band range: from a quarter of the segment length down to the
 /// shortest band whose short edge spans 4 samples at the mean speed.
 fn assert_band_range(d: &Derivation, i: usize, shortest_m: f64) {
     let b = &d.sections[i].bands;
@@ -183,7 +183,7 @@ fn table1_at_20_mps_every_band_within_1_db() {
     );
     assert_eq!(d.sections.len(), 1);
     // 4 samples at 20 m/s and 25.6 kHz are 3.125 mm: the 4 mm band's short edge (3.55 mm)
-    // is the last one longer (INTERFACE.md).
+    // is the last one longer (the documented band range).
     assert_band_range(&d, 0, 0.004);
     let err = section_error_db(&d, 0, &rail, "table 1, 20 m/s");
     assert!(err < TOLERANCE_DB, "max band error {err:.2} dB");

@@ -49,7 +49,7 @@ fn derive_one(model: &Model, speed: SpeedProfile, v_mean: f64, seed: u64) -> (Se
 #[test]
 fn iso_limit_roughness_at_20_mps_table1_is_recovered_within_1_db() {
     let (sec, err) = derive_one(&Model::table1(), SpeedProfile::Constant(20.0), 20.0, SEED);
-    // 1 m down to 4 mm at 20 m/s and 25.6 kHz (INTERFACE.md).
+    // 1 m down to 4 mm at 20 m/s and 25.6 kHz (the documented band range).
     assert!((sec.bands[0].wavelength_m - 1.0).abs() < 1e-9);
     assert!((sec.bands.last().unwrap().wavelength_m - 0.004).abs() < 1e-9);
     // The acceptance tolerance: every band within 1 dB with the exact parameters.

@@ -214,7 +214,7 @@ fn rail_within_1_db_wheel_within_5_db_psd_subtraction_within_1_5_db() {
     let r = separate(c, &settings());
     let a = actual(c, &r.rail.bands);
     table(&r, &a);
-    // 1 m down to 4 mm at 20 m/s and 25.6 kHz (INTERFACE.md).
+    // 1 m down to 4 mm at 20 m/s and 25.6 kHz (the documented band range).
     assert!((r.rail.bands[0].wavelength_m - 1.0).abs() < 1e-9);
     assert!((r.rail.bands.last().unwrap().wavelength_m - 0.004).abs() < 1e-9);
     // The proxy wheel is what the paper describes: up to ~20 dB above the rail.

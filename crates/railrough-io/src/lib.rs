@@ -2,7 +2,7 @@
 //! or streamed in chunks), roughness profiles (CSV). No numerics beyond what validation
 //! needs.
 //!
-//! The formats are fixed by the project's INTERFACE.md. Units are SI throughout: seconds,
+//! The formats are those of the README's "File formats" section. Units are SI throughout: seconds,
 //! metres, m/s, m/s^2, kg, N/m; sample rates are in Hz.
 //!
 //! ```

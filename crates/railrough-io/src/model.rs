@@ -1,4 +1,4 @@
-//! The model file: `[vehicle]` and `[track]` tables in TOML (INTERFACE.md, "Model file").
+//! The model file: `[vehicle]` and `[track]` tables in TOML (README, "File formats").
 
 use std::path::Path;
 

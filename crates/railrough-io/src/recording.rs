@@ -1,5 +1,5 @@
 //! Recordings: CSV (or, with the `parquet` feature, Apache Parquet) with `time_s`,
-//! `accel_mps2` and `position_m` or `speed_mps` (INTERFACE.md, "Recording file"), read
+//! `accel_mps2` and `position_m` or `speed_mps` (README, "File formats"), read
 //! whole or in chunks. Both formats go through the same checks: a format only turns its
 //! rows into [`RawRow`]s.
 

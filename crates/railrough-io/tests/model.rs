@@ -1,4 +1,4 @@
-//! The model file: the INTERFACE.md example, every error, and the writer's round trip.
+//! The model file: the README's example, every error, and the writer's round trip.
 
 use std::path::Path;
 
@@ -9,7 +9,7 @@ use railrough_io::{
     OPTIONAL_VEHICLE_KEYS, TRACK_KEYS, VEHICLE_KEYS,
 };
 
-/// The model file of INTERFACE.md, verbatim.
+/// The model file of the README's "File formats", verbatim.
 const INTERFACE_EXAMPLE: &str = r#"
 [vehicle]
 wheel_mass = 600.0              # kg, unsprung mass per wheel

@@ -212,7 +212,7 @@ const QUARTER_LENGTH_SLACK: f64 = 0.01;
 ///   its exact centre is 0.631 m). L = 4 m gives the 1 m band, L = 8 m the 2 m band.
 /// - Shortest band: the shortest whose short-wavelength edge is at least
 ///   `shortest_resolvable_wavelength_m` (callers pass 4 samples times v/fs: at 20 m/s and
-///   25.6 kHz that is 3.125 mm and the 4 mm band is the last, INTERFACE.md).
+///   25.6 kHz that is 3.125 mm and the 4 mm band is the last, the documented band range).
 ///
 /// Returns an empty list when nothing is resolvable or an input is not finite and positive.
 pub fn resolved_bands(segment_length_m: f64, shortest_resolvable_wavelength_m: f64) -> Vec<Band> {
@@ -429,7 +429,7 @@ mod tests {
 
     #[test]
     fn resolved_bands_follow_quarter_length_and_sample_rules() {
-        // INTERFACE.md: 4 m segments at 20 m/s and 25.6 kHz give 1 m down to 4 mm.
+        // the documented range: 4 m segments at 20 m/s and 25.6 kHz give 1 m down to 4 mm.
         let b = resolved_bands(4.0, 4.0 * 20.0 / 25600.0);
         assert_eq!(b.first(), Some(&Band::new(0)));
         assert_eq!(b.last(), Some(&Band::new(24)));

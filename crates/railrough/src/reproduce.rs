@@ -52,7 +52,7 @@ const CORRUGATION: [(f64, f64); 2] = [(0.040, 2.8), (0.200, 17.0)];
 /// up to about 20 dB above the rail, as in the paper's Fig. 3.
 const WHEEL_OFFSET_DB: f64 = 8.0;
 
-/// The figures INTERFACE.md fixes, plus context.
+/// The figures the README lists, plus context.
 #[derive(Debug, Serialize)]
 struct Summary {
     p2_hz: f64,

@@ -488,7 +488,7 @@ fn write_plot(
     Ok(plot::line_plot(path, &spec)?)
 }
 
-/// Reads and validates a model file (INTERFACE.md "Model file"); the message names the
+/// Reads and validates a model file (README, "File formats"); the message names the
 /// file, the table and the key at fault.
 pub fn load_model(path: &Path) -> anyhow::Result<Model> {
     railrough::load_model(path).map_err(super::lib)

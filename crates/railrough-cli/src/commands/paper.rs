@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `railrough reproduce`.
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "Writes to DIR: summary.json (the figures INTERFACE.md fixes), \
+    after_help = "Writes to DIR: summary.json (the figures the README lists), \
     fig1b, fig2a, fig2b, fig3 and hf (SVG and PNG), and the data behind every figure as \
     CSV. Runs in well under a minute on two cores."
 )]
