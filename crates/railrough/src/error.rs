@@ -236,7 +236,11 @@ impl Error {
         let pick = |m: &Message| m.render(cli);
         let with = |context: &Message, cause: &dyn std::error::Error| {
             let c = pick(context);
-            let chain = chain(cause);
+            let chain = if cli {
+                options_as_flags(&chain(cause))
+            } else {
+                chain(cause)
+            };
             if c.is_empty() {
                 chain
             } else {
@@ -252,6 +256,35 @@ impl Error {
             Error::Invalid { message } | Error::Computation { message } => pick(message),
         }
     }
+}
+
+/// The library crates name an option as "the `name` option"; on the command line it is
+/// `--name` (underscores as dashes).
+fn options_as_flags(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find("the `") {
+        let after = &rest[at + 5..];
+        match after.find("` option") {
+            Some(end)
+                if end > 0
+                    && after[..end]
+                        .bytes()
+                        .all(|b| b.is_ascii_lowercase() || b == b'_') =>
+            {
+                out.push_str(&rest[..at]);
+                out.push_str("--");
+                out.push_str(&after[..end].replace('_', "-"));
+                rest = &after[end + 8..];
+            }
+            _ => {
+                out.push_str(&rest[..at + 5]);
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 impl fmt::Display for Error {
@@ -392,6 +425,20 @@ mod tests {
         let e = Error::invalid(Message::text("").option("segment_length").and(" = 0"));
         assert_eq!(e.cli_message(), "--segment-length = 0");
         assert!(e.is_input());
+    }
+
+    #[test]
+    fn reader_messages_name_the_flag_on_the_command_line() {
+        assert_eq!(
+            options_as_flags("give a constant speed (the `speed` option, m/s)"),
+            "give a constant speed (--speed, m/s)"
+        );
+        assert_eq!(
+            options_as_flags("the `time_column` option or the `x` file"),
+            "--time-column or the `x` file"
+        );
+        // Not an option name: left as written.
+        assert_eq!(options_as_flags("the `Speed` option"), "the `Speed` option");
     }
 
     #[test]
