@@ -115,7 +115,7 @@ fn constant_speed_option_when_no_position_or_speed() {
 
     let (e, msg) = read_err(text);
     assert!(matches!(e, IoError::NoPositionOrSpeed { .. }), "{e:?}");
-    assert!(msg.contains("--speed"), "{msg}");
+    assert!(msg.contains("the `speed` option"), "{msg}");
 }
 
 #[test]
@@ -130,7 +130,7 @@ fn invalid_constant_speed_is_rejected() {
             matches!(
                 e,
                 IoError::InvalidOption {
-                    option: "--speed",
+                    option: "speed",
                     ..
                 }
             ),
