@@ -245,8 +245,8 @@ def test_unreadable_files_are_named_after_their_run(path, run_id):
 
 
 def test_local_name_strips_the_scheme():
-    assert rs._local_name("file:///tmp/a%20b/c.parquet") == "/tmp/a b/c.parquet"
-    assert rs._local_name("file:/tmp/c.parquet") == "/tmp/c.parquet"
+    assert rs._local_name("file:///data/runs/a%20b/c.parquet") == "/data/runs/a b/c.parquet"
+    assert rs._local_name("file:/data/runs/c.parquet") == "/data/runs/c.parquet"
 
 
 def test_the_command_line_checks_its_options():
