@@ -4,6 +4,7 @@
 
 use crate::error::DeriveError;
 use crate::plan::{plan_sections, DeriveSettings, SectionSpan, SkippedSection};
+use crate::reason::SkipReason;
 use crate::section::{
     check_recording, run_sections, BadRange, Conversion, Deriver, ExcludedSegment, Samples,
 };
@@ -49,7 +50,7 @@ pub fn identify_section(
     settings: &DeriveSettings,
     fit: &IdentifySettings,
 ) -> Result<IdentifiedSection, SkippedSection> {
-    let skip = |reason: String| span.skipped(reason);
+    let skip = |reason: SkipReason| span.skipped(reason);
     let avg = deriver
         .average(
             span,
@@ -71,7 +72,8 @@ pub fn identify_section(
         // constant speed), so neighbouring lines share power.
         line_correlation: HANN_LINE_CORRELATION.to_vec(),
     };
-    let result = identify(model, &aba, fit).map_err(|e| skip(format!("fit not possible: {e}")))?;
+    let result = identify(model, &aba, fit)
+        .map_err(|e| skip(SkipReason::FitFailed(format!("fit not possible: {e}"))))?;
     Ok(IdentifiedSection {
         index: span.index,
         start_m: span.start_m,

@@ -18,6 +18,7 @@
 pub mod error;
 pub mod identify;
 pub mod plan;
+pub mod reason;
 pub mod section;
 pub mod separate;
 pub mod sleeper;
@@ -27,6 +28,7 @@ pub mod wheel;
 pub use error::DeriveError;
 pub use identify::{identify_recording, identify_section, Identified, IdentifiedSection};
 pub use plan::{plan_sections, DeriveSettings, SectionPlan, SectionSpan, SkippedSection};
+pub use reason::{ExclusionReason, SkipReason};
 pub use section::{
     derive_recording, max_band_error_db, profile_spectrum, BadRange, BandLevel, Conversion,
     Derivation, Deriver, ExcludedSegment, Narrowband, Samples, SectionAverage, SectionOutcome,

@@ -1,6 +1,7 @@
 //! Section planning: which stretches of track become sections, and which are skipped.
 
 use crate::error::DeriveError;
+use crate::reason::SkipReason;
 use serde::Serialize;
 
 /// How a recording is cut into sections and segments (paper Section 2.1).
@@ -121,7 +122,7 @@ pub struct SectionSpan {
 
 impl SectionSpan {
     /// This section, reported as skipped for `reason`.
-    pub fn skipped(&self, reason: String) -> SkippedSection {
+    pub fn skipped(&self, reason: SkipReason) -> SkippedSection {
         SkippedSection {
             start_m: self.start_m,
             end_m: self.end_m,
@@ -141,7 +142,7 @@ pub struct SkippedSection {
     /// Length, m.
     pub length_m: f64,
     /// Why it was skipped.
-    pub reason: String,
+    pub reason: SkipReason,
 }
 
 /// The sections of a recording, plus the remainder at its end that is too short for one.
@@ -200,12 +201,12 @@ pub fn plan_sections(
         start_m: tail_start,
         end_m: covered_end_m,
         length_m: tail,
-        reason: format!(
+        reason: SkipReason::Remainder(format!(
             "remainder of {tail:.2} m is shorter than a section ({len:.2} m = {} segments x {} m at {:.0} % overlap)",
             settings.segments,
             settings.segment_length_m,
             settings.overlap * 100.0
-        ),
+        )),
     });
     Ok(SectionPlan {
         sections,

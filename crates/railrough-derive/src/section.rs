@@ -3,6 +3,7 @@
 
 use crate::error::DeriveError;
 use crate::plan::{plan_sections, DeriveSettings, SectionPlan, SectionSpan, SkippedSection};
+use crate::reason::{ExclusionReason, SkipReason};
 use crate::sleeper::{
     band_changes, fit_sleeper_lines, subtract_sleeper_lines, SleeperLine, SleeperPassing,
 };
@@ -197,7 +198,7 @@ pub struct ExcludedSegment {
     pub index: usize,
     pub start_m: f64,
     pub end_m: f64,
-    pub reason: String,
+    pub reason: ExclusionReason,
 }
 
 /// One one-third-octave band of a derived spectrum.
@@ -279,7 +280,7 @@ pub enum SectionOutcome {
 pub const MIN_SEGMENT_SPEED_MPS: f64 = 0.5;
 
 /// Fewest samples a segment may have.
-const MIN_SEGMENT_SAMPLES: usize = 16;
+pub(crate) const MIN_SEGMENT_SAMPLES: usize = 16;
 
 /// What a segment periodogram is turned into before averaging.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -368,7 +369,7 @@ impl Deriver {
         bad: &[BadRange],
         conversion: Conversion<'_>,
         settings: &DeriveSettings,
-    ) -> Result<SectionAverage, String> {
+    ) -> Result<SectionAverage, SkipReason> {
         let fs = data.sample_rate_hz;
         let segs: Vec<Segment> = distance_segments(
             data.position_m,
@@ -377,13 +378,13 @@ impl Deriver {
             settings.segments,
             settings.overlap,
         )
-        .map_err(|e| format!("cannot cut segments: {e}"))?;
+        .map_err(|e| SkipReason::StepFailed(format!("cannot cut segments: {e}")))?;
 
         let mut excluded = Vec::new();
         let mut usable: Vec<(usize, &Segment, f64)> = Vec::new();
         for (i, seg) in segs.iter().enumerate() {
             let r = seg.range.clone();
-            let exclude = |reason: String| ExcludedSegment {
+            let exclude = |reason: ExclusionReason| ExcludedSegment {
                 index: i,
                 start_m: seg.start_m,
                 end_m: seg.end_m,
@@ -393,48 +394,42 @@ impl Deriver {
                 .iter()
                 .find(|b| b.range.start < r.end && r.start < b.range.end)
             {
-                excluded.push(exclude(b.reason.clone()));
+                excluded.push(exclude(ExclusionReason::Fault(b.reason.clone())));
                 continue;
             }
             if r.len() < MIN_SEGMENT_SAMPLES {
-                excluded.push(exclude(format!(
-                    "only {} samples (at least {MIN_SEGMENT_SAMPLES} needed)",
-                    r.len()
-                )));
+                excluded.push(exclude(ExclusionReason::TooFewSamples { samples: r.len() }));
                 continue;
             }
             let x = &data.position_m[r.clone()];
             let t = &data.time_s[r.clone()];
             let v = (x[x.len() - 1] - x[0]) / (t[t.len() - 1] - t[0]);
             if !(v.is_finite() && v >= MIN_SEGMENT_SPEED_MPS) {
-                excluded.push(exclude(format!(
-                    "vehicle standing or too slow (mean speed {v:.3} m/s < {MIN_SEGMENT_SPEED_MPS} m/s)"
-                )));
+                excluded.push(exclude(ExclusionReason::TooSlow { mean_speed_mps: v }));
                 continue;
             }
             if let Some(j) = data.accel_mps2[r.clone()]
                 .iter()
                 .position(|a| !a.is_finite())
             {
-                excluded.push(exclude(format!(
-                    "non-finite acceleration at sample {}",
-                    r.start + j
-                )));
+                excluded.push(exclude(ExclusionReason::NonFiniteAcceleration {
+                    sample: r.start + j,
+                }));
                 continue;
             }
             usable.push((i, seg, v));
         }
         let needed = (settings.min_segment_fraction * settings.segments as f64).ceil() as usize;
         if usable.len() < needed.max(1) {
-            let mut reasons: Vec<&str> = excluded.iter().map(|e| e.reason.as_str()).collect();
+            let mut reasons: Vec<String> = excluded.iter().map(|e| e.reason.to_string()).collect();
             reasons.dedup();
-            return Err(format!(
+            return Err(SkipReason::TooFewSegments(format!(
                 "only {} of {} segments usable (at least {} needed): {}",
                 usable.len(),
                 settings.segments,
                 needed.max(1),
                 reasons.join("; ")
-            ));
+            )));
         }
 
         let v_max = usable.iter().map(|u| u.2).fold(0.0, f64::max);
@@ -468,7 +463,7 @@ impl Deriver {
             let x = &data.accel_mps2[seg.range.clone()];
             self.periodogram
                 .psd_into(x, fs, detrend, &mut self.seg_psd)
-                .map_err(|e| format!("periodogram failed: {e}"))?;
+                .map_err(|e| SkipReason::StepFailed(format!("periodogram failed: {e}")))?;
             raw.push((v, x.len(), self.seg_psd.clone()));
         }
         let m_inv = 1.0 / usable.len() as f64;
@@ -616,7 +611,7 @@ impl Deriver {
         settings: &DeriveSettings,
         spacing_m: f64,
         before: &SectionResult,
-    ) -> Result<Option<(SectionAverage, SleeperPassing)>, String> {
+    ) -> Result<Option<(SectionAverage, SleeperPassing)>, SkipReason> {
         let harmonics = sleeper_harmonics(before, spacing_m);
         let all = fit_sleeper_lines(data, bad, span.start_m, span.end_m, spacing_m, harmonics);
         let detected: Vec<_> = all.into_iter().filter(|f| f.detected()).collect();
@@ -1089,11 +1084,11 @@ impl SectionOutcome {
             SectionOutcome::Skipped(s) => return Err(s),
         };
         if let Some(b) = s.bands.iter().find(|b| !b.level_db.is_finite()) {
-            return Err(span.skipped(format!(
+            return Err(span.skipped(SkipReason::NonFinite(format!(
                 "the spectrum is not finite ({} dB in the {} m band): check the acceleration \
                  values and the model",
                 b.level_db, b.wavelength_m
-            )));
+            ))));
         }
         if !settings.keep_narrowband {
             s.narrowband.wavelength_m = Vec::new();
@@ -1153,7 +1148,7 @@ pub(crate) fn run_sections<T: Send>(
     }
     skipped.extend(plan.remainder);
     if results.is_empty() {
-        let reasons: Vec<String> = skipped.iter().map(|s| s.reason.clone()).collect();
+        let reasons: Vec<String> = skipped.iter().map(|s| s.reason.to_string()).collect();
         return Err(DeriveError::NoUsableSection {
             reason: reasons.join("; "),
         });

@@ -65,6 +65,7 @@
 
 use crate::error::DeriveError;
 use crate::plan::{consecutive_spans, DeriveSettings, SectionPlan, SectionSpan, SkippedSection};
+use crate::reason::SkipReason;
 use crate::section::{
     check_recording, run_sections, section_bands, BadRange, BandLevel, Conversion, Deriver,
     Samples, SectionAverage,
@@ -802,11 +803,14 @@ pub fn separate_section(
     settings: &DeriveSettings,
     sep: &SeparateSettings,
 ) -> Result<SeparatedSection, SkippedSection> {
-    let skip = |reason: String| span.skipped(reason);
-    sep.validate().map_err(|e| skip(e.to_string()))?;
-    settings.validate().map_err(|e| skip(e.to_string()))?;
+    let skip = |reason: SkipReason| span.skipped(reason);
+    let failed = |reason: String| span.skipped(SkipReason::StepFailed(reason));
+    sep.validate().map_err(|e| failed(e.to_string()))?;
+    settings.validate().map_err(|e| failed(e.to_string()))?;
     if data.position_m.len() < 64 {
-        return Err(skip("too few samples for synchronous averaging".into()));
+        return Err(skip(SkipReason::InsufficientData(
+            "too few samples for synchronous averaging".into(),
+        )));
     }
     let n = sep.revolutions;
     let need_end = span.start_m + separation_length_m(sep, settings);
@@ -815,23 +819,25 @@ pub fn separate_section(
         data.position_m[data.position_m.len() - 1],
     );
     if first > span.start_m || last < need_end - 1e-6 * settings.segment_length_m {
-        return Err(skip(format!(
+        return Err(skip(SkipReason::InsufficientData(format!(
             "the data cover {first:.3}-{last:.3} m but the separation needs \
              {:.3}-{need_end:.3} m ({n} revolutions)",
             span.start_m
-        )));
+        ))));
     }
     let i0 = data.position_m.partition_point(|&x| x < span.start_m);
     let i1 = data.position_m.partition_point(|&x| x <= need_end);
     if let Some(b) = bad.iter().find(|b| b.range.start < i1 && i0 < b.range.end) {
         // A hole in one revolution would bias the average of all of them.
-        return Err(skip(format!(
+        return Err(skip(SkipReason::InsufficientData(format!(
             "synchronous averaging needs uninterrupted data: {}",
             b.reason
-        )));
+        ))));
     }
     if let Some(j) = data.accel_mps2.iter().position(|a| !a.is_finite()) {
-        return Err(skip(format!("non-finite acceleration at sample {j}")));
+        return Err(skip(SkipReason::NonFinite(format!(
+            "non-finite acceleration at sample {j}"
+        ))));
     }
 
     let c0 = sep.nominal_circumference_m;
@@ -845,7 +851,7 @@ pub fn separate_section(
         decision: "nominal: estimation disabled".into(),
     };
     if sep.estimate_circumference {
-        let est = estimate_circumference(data, span.start_m, sep).map_err(skip)?;
+        let est = estimate_circumference(data, span.start_m, sep).map_err(failed)?;
         let gain = est.energy / est.nominal_energy;
         let peak = est.energy / est.median_energy;
         report.estimated_m = Some(est.circumference_m);
@@ -877,9 +883,9 @@ pub fn separate_section(
     }
     let c = report.used_m;
     let m = samples_per_revolution(data, c);
-    let avg = synchronous_average(data, span.start_m, c, n, m).map_err(skip)?;
-    let wheel = repeat_extend(data, span.start_m, c, &avg.mean).map_err(skip)?;
-    let nonsync = repeat_extend(data, span.start_m, c, &avg.half_difference).map_err(skip)?;
+    let avg = synchronous_average(data, span.start_m, c, n, m).map_err(failed)?;
+    let wheel = repeat_extend(data, span.start_m, c, &avg.mean).map_err(failed)?;
+    let nonsync = repeat_extend(data, span.start_m, c, &avg.half_difference).map_err(failed)?;
     let rail: Vec<f64> = data
         .accel_mps2
         .iter()
@@ -922,13 +928,13 @@ pub fn separate_section(
         settings,
     );
     if bands.is_empty() {
-        return Err(skip(
+        return Err(skip(SkipReason::NoBandResolved(
             "no band is resolved at this speed and sample rate".into(),
-        ));
+        )));
     }
     let ms = |p: &[f64]| {
         band_mean_square(&p[..len], dk, &bands)
-            .map_err(|e| skip(format!("band levels failed: {e}")))
+            .map_err(|e| failed(format!("band levels failed: {e}")))
     };
     let comb_ms = ms(&combined_avg.psd)?;
     let rail_raw = ms(&rail_avg.psd)?;
@@ -1098,9 +1104,9 @@ pub fn plan_separation(
         start_m: tail_start,
         end_m: covered_end_m,
         length_m: tail,
-        reason: format!(
+        reason: SkipReason::Remainder(format!(
             "remainder of {tail:.2} m is shorter than a separation section ({len:.2} m)"
-        ),
+        )),
     });
     Ok(SectionPlan {
         sections,

@@ -14,6 +14,7 @@ use crate::error::DeriveError;
 use crate::plan::{
     check_section_count, plan_sections, DeriveSettings, SectionPlan, SectionSpan, SkippedSection,
 };
+use crate::reason::SkipReason;
 use crate::section::{
     relative_bad, BadRange, Derivation, Deriver, Samples, SectionResult, TrackSource,
 };
@@ -339,10 +340,10 @@ impl<'a, T: Send> SectionStream<'a, T> {
                         start_m,
                         end_m,
                         length_m: end_m - start_m,
-                        reason: format!(
+                        reason: SkipReason::NoSamples(format!(
                             "no samples in {sections} section(s): the positions jump forward \
                              from before {start_m:.2} m to {next_sample_m:.2} m"
-                        ),
+                        )),
                     });
                     self.next = end;
                 }
@@ -392,11 +393,11 @@ impl<'a, T: Send> SectionStream<'a, T> {
                 start_m: u.start_m,
                 end_m: u.end_m,
                 length_m: u.length_m,
-                reason: format!(
+                reason: SkipReason::Unlisted(format!(
                     "{} more skipped stretch(es), {:.2} m in all, between {:.2} m and {:.2} m \
                      (not listed one by one: more than {MAX_LISTED_SKIPS} were skipped)",
                     u.count, u.length_m, u.start_m, u.end_m
-                ),
+                )),
             });
         }
         self.skipped.extend(plan.remainder);
@@ -416,7 +417,7 @@ fn summarise_reasons(skipped: &[SkippedSection]) -> String {
     let mut reasons: Vec<String> = skipped
         .iter()
         .take(SHOWN)
-        .map(|s| shorten_reason(&s.reason))
+        .map(|s| shorten_reason(s.reason.as_str()))
         .collect();
     if skipped.len() > SHOWN {
         reasons.push(format!("and {} more", skipped.len() - SHOWN));

@@ -362,7 +362,11 @@ fn two_whole_sections_and_a_10_m_remainder_give_two_sections_and_one_skip() {
     let dx = 20.0 / FS_HZ;
     assert!((r.length_m - 10.0).abs() <= dx + 1e-9, "{r:?}");
     assert!((r.start_m - (START_M + 2.0 * len)).abs() < 1e-9, "{r:?}");
-    assert!(r.reason.contains("shorter than a section"), "{}", r.reason);
+    assert!(
+        matches!(&r.reason, railrough_derive::SkipReason::Remainder(t) if t.contains("shorter than a section")),
+        "{}",
+        r.reason
+    );
     // The second section is derived as well as the first.
     for i in 0..2 {
         let err = section_error_db(&d, i, &rail, "two sections, 20 m/s");

@@ -182,7 +182,10 @@ fn n_whole_sections_give_n_sections_and_a_reported_remainder() {
     let r = plan.remainder.expect("the 20 m tail is reported");
     // Positions are sums of exact multiples of 62 m: 1e-9 m covers rounding.
     assert!((r.length_m - 20.0).abs() < 1e-9, "{r:?}");
-    assert!(r.reason.contains("shorter than a section"));
+    assert!(
+        matches!(&r.reason, railrough_derive::SkipReason::Remainder(t) if t.contains("shorter than a section")),
+        "{r:?}"
+    );
     // Exactly 2 sections: no remainder.
     let plan = plan_sections(0.0, 124.0, None, &s).unwrap();
     assert_eq!(plan.sections.len(), 2);
@@ -298,12 +301,12 @@ fn every_section_is_derived_or_skipped() {
         .sections
         .iter()
         .flat_map(|s| &s.segments_excluded)
-        .any(|e| e.reason.contains("non-finite")));
+        .any(|e| e.reason.to_string().contains("non-finite")));
     assert!(out
         .sections
         .iter()
         .flat_map(|s| &s.segments_excluded)
-        .any(|e| e.reason.contains("time gap")));
+        .any(|e| matches!(&e.reason, railrough_derive::ExclusionReason::Fault(t) if t.contains("time gap"))));
 }
 
 #[test]

@@ -295,7 +295,7 @@ pub fn derive_on_grid(
         .iter()
         .map(|k| {
             let (a, b) = (s * k.start_m, s * k.end_m);
-            (a.min(b), a.max(b), k.reason.clone())
+            (a.min(b), a.max(b), k.reason.to_string())
         })
         .collect();
     Ok(GridDerivation {
