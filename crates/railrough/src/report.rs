@@ -96,11 +96,98 @@ pub(crate) fn to_json<T: Serialize>(report: &T) -> String {
     serde_json::to_string_pretty(report).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
 }
 
-/// A report read back from its JSON.
+/// A report read back from its JSON. JSON has no NaN: a non-finite number is written as
+/// null, so a null read into a number (not into an optional one) is NaN again.
 pub(crate) fn from_json<T: for<'de> Deserialize<'de>>(text: &str, what: &str) -> Result<T, Error> {
-    serde_json::from_str(text).map_err(|e| {
-        Error::invalid_text(format!("not a {what} report as railrough writes it: {e}"))
-    })
+    serde_json::from_str::<serde_json::Value>(text)
+        .and_then(|v| T::deserialize(NullAsNan(v)))
+        .map_err(|e| {
+            Error::invalid_text(format!("not a {what} report as railrough writes it: {e}"))
+        })
+}
+
+/// A JSON value that deserialises null as NaN where a number is expected (and as `None`
+/// where an `Option` is); everything else as `serde_json::Value` does.
+struct NullAsNan(serde_json::Value);
+
+impl<'de> serde::de::IntoDeserializer<'de, serde_json::Error> for NullAsNan {
+    type Deserializer = NullAsNan;
+    fn into_deserializer(self) -> NullAsNan {
+        self
+    }
+}
+
+impl<'de> Deserializer<'de> for NullAsNan {
+    type Error = serde_json::Error;
+
+    fn deserialize_any<V: serde::de::Visitor<'de>>(self, v: V) -> Result<V::Value, Self::Error> {
+        use serde::de::value::{MapDeserializer, SeqDeserializer};
+        use serde_json::Value;
+        match self.0 {
+            Value::Array(items) => {
+                let mut seq = SeqDeserializer::new(items.into_iter().map(NullAsNan));
+                let out = v.visit_seq(&mut seq)?;
+                seq.end()?;
+                Ok(out)
+            }
+            Value::Object(map) => {
+                let mut m = MapDeserializer::new(map.into_iter().map(|(k, x)| (k, NullAsNan(x))));
+                let out = v.visit_map(&mut m)?;
+                m.end()?;
+                Ok(out)
+            }
+            other => other.deserialize_any(v),
+        }
+    }
+
+    fn deserialize_f64<V: serde::de::Visitor<'de>>(self, v: V) -> Result<V::Value, Self::Error> {
+        match self.0 {
+            serde_json::Value::Null => v.visit_f64(f64::NAN),
+            other => other.deserialize_f64(v),
+        }
+    }
+
+    fn deserialize_f32<V: serde::de::Visitor<'de>>(self, v: V) -> Result<V::Value, Self::Error> {
+        self.deserialize_f64(v)
+    }
+
+    fn deserialize_option<V: serde::de::Visitor<'de>>(
+        self,
+        v: V,
+    ) -> Result<V::Value, Self::Error> {
+        match self.0 {
+            serde_json::Value::Null => v.visit_none(),
+            other => v.visit_some(NullAsNan(other)),
+        }
+    }
+
+    fn deserialize_newtype_struct<V: serde::de::Visitor<'de>>(
+        self,
+        _name: &'static str,
+        v: V,
+    ) -> Result<V::Value, Self::Error> {
+        v.visit_newtype_struct(self)
+    }
+
+    fn deserialize_enum<V: serde::de::Visitor<'de>>(
+        self,
+        name: &'static str,
+        variants: &'static [&'static str],
+        v: V,
+    ) -> Result<V::Value, Self::Error> {
+        use serde::de::value::{MapAccessDeserializer, MapDeserializer};
+        match self.0 {
+            serde_json::Value::Object(map) => v.visit_enum(MapAccessDeserializer::new(
+                MapDeserializer::new(map.into_iter().map(|(k, x)| (k, NullAsNan(x)))),
+            )),
+            other => other.deserialize_enum(name, variants, v),
+        }
+    }
+
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 char str string bytes byte_buf unit
+        unit_struct seq tuple tuple_struct map struct identifier ignored_any
+    }
 }
 
 /// Deserialises a field that is `Some(inner)` whenever present (also `Some(None)` for

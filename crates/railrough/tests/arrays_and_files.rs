@@ -167,6 +167,20 @@ fn reports_read_back_from_their_json_unchanged() {
     assert!(DeriveReport::from_json("{\"sections\": 3}")
         .unwrap_err()
         .is_input());
+
+    // JSON writes a NaN as null; reading it back gives NaN again (a null in a number that
+    // may be absent stays `None`), and the JSON is the same text.
+    let mut with_nan = d.clone();
+    with_nan.sections[0].speed_mps = f64::NAN;
+    with_nan.recording.duration_s = f64::NAN;
+    let json = with_nan.to_json();
+    assert!(json.contains("\"speed_mps\": null"), "{json}");
+    let back = DeriveReport::from_json(&json).unwrap();
+    assert!(back.sections[0].speed_mps.is_nan());
+    assert!(back.recording.duration_s.is_nan());
+    assert_eq!(back.to_json(), json);
+    assert_eq!(back.track, with_nan.track);
+    assert_eq!(back.sections[1..], with_nan.sections[1..]);
 }
 
 /// `e` is an input error whose message names every needle.
