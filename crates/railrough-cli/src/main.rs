@@ -117,7 +117,10 @@ fn main() -> ExitCode {
                 // not an error of ours. A broken pipe on a file output is an error.
                 return ExitCode::SUCCESS;
             }
-            eprintln!("error: {}", one_line(&format!("{e:#}")));
+            // Library messages name options (the `min_wavelength` option); on the command
+            // line they are flags (--min-wavelength).
+            let message = railrough::error::options_as_flags(&format!("{e:#}"));
+            eprintln!("error: {}", one_line(&message));
             ExitCode::FAILURE
         }
     }

@@ -105,7 +105,8 @@ impl LineData {
         if lengths.len() > 1 {
             return Err(StoreError::Invalid(format!(
                 "the line's runs use different section lengths ({} mm); ingest them with the \
-                 same --segment-length, --segments and --overlap",
+                 same section settings: the `segment_length` option, the `segments` option and \
+                 the `overlap` option",
                 lengths
                     .iter()
                     .map(|l| l.to_string())
@@ -287,12 +288,14 @@ impl PlanSettings {
         }
         if self.min_wavelength_m > self.max_wavelength_m {
             return Err(StoreError::Invalid(format!(
-                "--min-wavelength {} m is above --max-wavelength {} m",
+                "the `min_wavelength` option ({} m) is above the `max_wavelength` option ({} m)",
                 self.min_wavelength_m, self.max_wavelength_m
             )));
         }
         if !self.threshold_db.is_finite() {
-            return Err(StoreError::Invalid("--threshold-db must be finite".into()));
+            return Err(StoreError::Invalid(
+                "the `threshold_db` option must be finite".into(),
+            ));
         }
         Ok(())
     }
@@ -526,6 +529,38 @@ pub fn stretches_geojson(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The store names its options as the library does; the command line turns "the
+    /// `min_wavelength` option" into --min-wavelength.
+    #[test]
+    fn plan_settings_errors_name_the_options() {
+        let s = PlanSettings {
+            min_wavelength_m: 0.5,
+            max_wavelength_m: 0.1,
+            threshold_db: 0.0,
+            curve: None,
+        };
+        let e = s.validate().unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "the `min_wavelength` option (0.5 m) is above the `max_wavelength` option (0.1 m)"
+            ),
+            "{e}"
+        );
+        assert!(!e.contains("--"), "{e}");
+        let e = PlanSettings {
+            threshold_db: f64::NAN,
+            max_wavelength_m: 0.5,
+            ..s
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("the `threshold_db` option must be finite"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn least_squares_recovers_a_line_and_its_scatter() {

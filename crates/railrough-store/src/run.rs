@@ -99,7 +99,7 @@ fn has_column(path: &Path, column: &str) -> Result<bool, StoreError> {
 
 /// Reads a CSV recording and places every sample on the line's chainage: the `chainage_m`
 /// column when present; else `lat`/`lon` on `placement.alignment` when both are given;
-/// else `position_m` (or integrated `speed_mps`, or `--speed`) from
+/// else `position_m` (or integrated `speed_mps`, or the constant `speed` option) from
 /// `placement.chainage_start_m` in `placement.direction`.
 pub fn place_recording(path: &Path, placement: &Placement) -> Result<PlacedRun, StoreError> {
     let has_pos = has_column(path, "position_m")? || has_column(path, "speed_mps")?;
@@ -115,7 +115,7 @@ pub fn place_recording(path: &Path, placement: &Placement) -> Result<PlacedRun, 
         {
             return Err(StoreError::Invalid(format!(
                 "{} has no chainage_m, position_m or speed_mps column (nor lat/lon with \
-                 --alignment); give --speed for a constant speed",
+                 the `alignment` option); give the `speed` option for a constant speed",
                 path.display()
             )));
         }
@@ -140,8 +140,8 @@ pub fn place_recording(path: &Path, placement: &Placement) -> Result<PlacedRun, 
     } else {
         let start = placement.chainage_start_m.ok_or_else(|| {
             StoreError::Invalid(format!(
-                "{} has no chainage_m column: give --chainage-start (and --direction), or \
-                 lat/lon columns with --alignment",
+                "{} has no chainage_m column: give the `chainage_start` option (and the \
+                 `direction` option), or lat/lon columns with the `alignment` option",
                 path.display()
             ))
         })?;

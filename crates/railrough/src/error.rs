@@ -260,7 +260,7 @@ impl Error {
 
 /// The library crates name an option as "the `name` option"; on the command line it is
 /// `--name` (underscores as dashes).
-fn options_as_flags(text: &str) -> String {
+pub fn options_as_flags(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     while let Some(at) = rest.find("the `") {
