@@ -197,7 +197,7 @@ fn domain_4c_test_values() {
         let w = omega(f);
         // Each component is printed with 7 significant digits, so it carries a rounding error
         // of at most 0.5e-6 of itself, hence at most 0.5e-6 |z| on the complex value; 1e-6
-        // relative to the magnitude is the issue's bound and holds with that margin.
+        // relative to the magnitude is the required bound and holds with that margin.
         let cases = [
             ("H_w", wheel_receptance(&model.vehicle, w), hw),
             ("H_r", rail(&model, w), hr),
@@ -354,7 +354,7 @@ fn rail_receptance_matches_a_finite_element_beam() {
         let fe = fe_receptance(t.m_r, t.ei, t.k_f, t.c_f, w, half_m, h_m);
         let exact = euler_winkler_receptance(t.m_r, t.ei, t.k_f, t.c_f, w);
         let e = rel_err(exact, fe);
-        // The issue's criterion; the measured error is 1e-7 to 1.2e-5.
+        // The acceptance criterion; the measured error is 1e-7 to 1.2e-5.
         assert!(
             e < 1e-3,
             "f = {f} Hz: closed form {exact:e}, FE {fe:e}, rel {e:e}"
@@ -380,7 +380,7 @@ fn finite_element_beam_is_converged_in_element_size() {
 #[test]
 fn p2_of_table1() {
     let p = p2(&Model::table1()).unwrap();
-    // domain.md 8 prints 61.85 Hz and 63.66 Hz. The issue accepts 0.05 Hz; the check is
+    // domain.md 8 prints 61.85 Hz and 63.66 Hz. The requirement is 0.05 Hz; the check is
     // half a unit of the last printed digit, 0.005 Hz, since the search is exact to 1e-6 Hz.
     assert!((p.displacement_peak_hz - 61.85).abs() < 0.005, "{p:?}");
     assert!((p.accel_peak_hz - 63.66).abs() < 0.005, "{p:?}");
@@ -412,7 +412,7 @@ fn p2_shifts_with_foundation_stiffness_and_wheel_mass() {
     ];
     for (name, model, want_hz) in cases {
         let p = p2(&model).unwrap();
-        // Printed to 0.01 Hz in domain.md 8: half a unit is 0.005 Hz (the issue accepts 0.05).
+        // Printed to 0.01 Hz in domain.md 8: half a unit is 0.005 Hz (the requirement is 0.05).
         assert!((p.accel_peak_hz - want_hz).abs() < 0.005, "{name}: {p:?}");
     }
 }

@@ -1,4 +1,4 @@
-//! Tests of the moving-element simulator (issue 4, items 2 and 3).
+//! Tests of the moving-element simulator: its frequency-domain response and its time-domain output.
 //!
 //! References used here are independent of the simulator: a dense Gaussian elimination for
 //! the banded LU, the closed-form Euler-Winkler receptance for the frequency-domain beam,
@@ -205,7 +205,7 @@ fn banded_lu_reports_a_singular_matrix() {
 }
 
 // ---------------------------------------------------------------------------------------
-// Frequency domain: the MEM beam at rest against the closed form (issue 3's check)
+// Frequency domain: the MEM beam at rest against the closed form
 // ---------------------------------------------------------------------------------------
 
 /// A long graded beam: 0.05 m at the contact growing by 5 % to 0.2 m, 30 m each side of
@@ -233,7 +233,7 @@ fn mem_receptance_at_rest_matches_euler_winkler() {
                 .expect("damped beam is nonsingular");
             let exact = euler_winkler_receptance(track.m_r, track.ei, track.k_f, track.c_f, w);
             let rel = (mem / exact - 1.0).norm();
-            // Issue 4 asks for 0.1 %; the mesh gives about 3e-5 (discretisation near the
+            // The requirement is 0.1 %; the mesh gives about 3e-5 (discretisation near the
             // contact at 2 kHz, absorber reflection near 250 Hz).
             assert!(
                 rel < 1e-3,
@@ -375,7 +375,7 @@ fn sinusoid_steady_state_matches_transfer_function() {
             }
         }
     }
-    // Issue 4's criterion. The error budget is the time step (bilinear warp, 0.03 dB at
+    // The acceptance criterion. The error budget is the time step (bilinear warp, 0.03 dB at
     // 5 kHz), the mesh and absorber (0.015 dB) and the physical moving-load effect that the
     // stationary H leaves out (0.03 dB at 177 Hz and 30 m/s).
     assert!(worst < 0.3, "worst {worst:.4} dB\n{report}");
@@ -509,7 +509,7 @@ fn zero_roughness_gives_zero_response() {
         let out = run(&Model::table1(), 20.0, 0.2, &|_| 0.0, contact, &settings);
         // The dynamic formulation starts from exact zeros and every update is linear in
         // them (the Hertz residual is exactly 0 at zero compression change), so the
-        // response is exactly zero; 1e-15 is the bound the issue allows.
+        // response is exactly zero; 1e-15 is the required bound.
         let a = out.accel_mps2.iter().map(|x| x.abs()).fold(0.0, f64::max);
         let f = out
             .contact_force_n
@@ -548,7 +548,7 @@ fn linear_contact_doubling_roughness_doubles_aba() {
     assert!(peak > 1.0, "the profile excites the system ({peak} m/s^2)");
     for (a, b) in one.accel_mps2.iter().zip(&two.accel_mps2) {
         // Scaling by 2 is exact in binary floating point and the linear step commutes with
-        // it, so the ratio is 2 to rounding; 1e-12 relative to the peak is the issue's bound.
+        // it, so the ratio is 2 to rounding; 1e-12 relative to the peak is the required bound.
         assert!((b - 2.0 * a).abs() <= 1e-12 * 2.0 * peak, "{a} vs {b}");
     }
 }
@@ -583,7 +583,7 @@ fn hertz_contact_with_small_roughness_matches_linear() {
         .map(|(a, b)| a - b)
         .collect();
     let rel = rms(&diff) / rms(&lin.accel_mps2);
-    // Issue 4's criterion: the same ABA within 1 %.
+    // The acceptance criterion: the same ABA within 1 %.
     println!("relative rms difference {rel:.3e}");
     assert!(rel < 0.01, "relative rms difference {rel:.3e}");
     assert_eq!(hz.loss_of_contact_samples, 0);

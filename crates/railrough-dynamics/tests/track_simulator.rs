@@ -224,7 +224,7 @@ fn continuous_steady_state_matches_transfer_power() {
     }
     println!("{report}");
     // Measured at most 0.07 dB (two-layer near P2, where the moving load differs from the
-    // stationary receptance); the criterion of the issue is 0.3 dB.
+    // stationary receptance); the acceptance criterion is 0.3 dB.
     assert!(worst < 0.3, "{report}");
 }
 
@@ -274,7 +274,7 @@ fn discrete_steady_state_matches_transfer_power() {
         }
     }
     println!("{report}");
-    // The issue's criterion.
+    // The acceptance criterion.
     assert!(worst < 0.3, "{report}");
 }
 

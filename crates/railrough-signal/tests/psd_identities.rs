@@ -113,7 +113,7 @@ fn boxcar_periodogram_parseval_is_exact() {
         let df = fs / n as f64;
         // With the boxcar, Parseval's theorem makes sum(P) df the mean square of the
         // (detrended) signal exactly; only rounding (~1e-15) separates them, far inside
-        // the 1 % allowed by the issue, so the test demands 1e-12.
+        // the 1 % required, so the test demands 1e-12.
         let p = periodogram(&x, fs, Window::Boxcar, Detrend::Constant).unwrap();
         let integral: f64 = p.density.iter().sum::<f64>() * df;
         assert!((integral - variance).abs() <= 1e-12 * variance, "n={n}");

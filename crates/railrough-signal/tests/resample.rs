@@ -31,7 +31,7 @@ fn worst_sinusoid_error(cycles_per_sample: f64) -> f64 {
 #[test]
 fn interpolation_amplitude_error_below_a_hundredth_db_to_0p8_nyquist() {
     // Measured table (this test computes it; worst pointwise error as dB of amplitude):
-    // the design gives about 2e-4 dB at 0.8 Nyquist. The issue allows 0.1 dB; the
+    // the design gives about 2e-4 dB at 0.8 Nyquist. The requirement is 0.1 dB; the
     // assertion uses 0.01 dB, well above the design figure but tight enough to catch a
     // wrong window, width or sign.
     let mut table = Vec::new();

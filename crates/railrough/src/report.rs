@@ -151,10 +151,7 @@ impl<'de> Deserializer<'de> for NullAsNan {
         self.deserialize_f64(v)
     }
 
-    fn deserialize_option<V: serde::de::Visitor<'de>>(
-        self,
-        v: V,
-    ) -> Result<V::Value, Self::Error> {
+    fn deserialize_option<V: serde::de::Visitor<'de>>(self, v: V) -> Result<V::Value, Self::Error> {
         match self.0 {
             serde_json::Value::Null => v.visit_none(),
             other => v.visit_some(NullAsNan(other)),
