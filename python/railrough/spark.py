@@ -124,8 +124,9 @@ META_COLUMNS: Dict[str, Tuple[str, ...]] = {
 #: fraction of the mean (the network-map store's rule).
 SPEED_SPREAD_FLAG = 0.1
 
-# What a worker returns for one run: one "run" row, and one "band" row per section x band.
-_WORKER_FIELDS: Tuple[Tuple[str, str], ...] = (
+# What a worker returns for one run: one "run" row (its status), and the result rows of the
+# command (derive and separate: one per section x band; identify: one per section).
+_RUN_FIELDS: Tuple[Tuple[str, str], ...] = (
     ("run_key", "long"),
     ("kind", "string"),
     ("status", "string"),
@@ -137,6 +138,8 @@ _WORKER_FIELDS: Tuple[Tuple[str, str], ...] = (
     ("skipped_json", "string"),
     ("faults_json", "string"),
     ("first_position_m", "double"),
+)
+_DERIVE_FIELDS: Tuple[Tuple[str, str], ...] = (
     ("section", "long"),
     ("start_m", "double"),
     ("end_m", "double"),
@@ -156,8 +159,65 @@ _WORKER_FIELDS: Tuple[Tuple[str, str], ...] = (
     ("exceeds_limit", "boolean"),
     ("sleeper_passing", "boolean"),
 )
-_WORKER_SCHEMA = ", ".join(f"{n} {t}" for n, t in _WORKER_FIELDS)
-_PANDAS_DTYPES = {"long": "Int64", "double": "Float64", "boolean": "boolean", "string": "object"}
+_IDENTIFY_FIELDS: Tuple[Tuple[str, str], ...] = (
+    ("section", "long"),
+    ("start_m", "double"),
+    ("end_m", "double"),
+    ("speed_mps", "double"),
+    ("segments_used", "long"),
+    ("foundation_stiffness", "double"),
+    ("foundation_damping", "double"),
+    ("stiffness_std_error", "double"),
+    ("damping_std_error", "double"),
+    ("ballast_stiffness", "double"),
+    ("ballast_damping", "double"),
+    ("ballast_stiffness_std_error", "double"),
+    ("fitted_p2_hz", "double"),
+    ("detected_peak_hz", "double"),
+    ("residual_rms_db", "double"),
+    ("trustworthy", "boolean"),
+    ("converged", "boolean"),
+    ("termination", "string"),
+    ("flags", "string"),
+    ("warnings", "string"),
+    ("section_json", "string"),
+)
+_SEPARATE_FIELDS: Tuple[Tuple[str, str], ...] = (
+    ("section", "long"),
+    ("start_m", "double"),
+    ("end_m", "double"),
+    ("psd_end_m", "double"),
+    ("speed_mps", "double"),
+    ("revolutions", "long"),
+    ("circumference_m", "double"),
+    ("component", "string"),
+    ("wavelength_m", "double"),
+    ("level_db", "double"),
+    ("limit_db", "double"),
+    ("exceedance_db", "double"),
+)
+#: The band lists of a `separate --json` section, in the order they are written.
+SEPARATE_COMPONENTS: Tuple[str, ...] = ("rail", "wheel", "combined", "rail_psd_subtraction")
+
+_RESULT_FIELDS: Dict[str, Tuple[Tuple[str, str], ...]] = {
+    "derive": _DERIVE_FIELDS,
+    "identify": _IDENTIFY_FIELDS,
+    "separate": _SEPARATE_FIELDS,
+}
+
+
+def _worker_fields(command: str) -> Tuple[Tuple[str, str], ...]:
+    """The worker's output columns for `command`: the run fields, then the result fields."""
+    return _RUN_FIELDS + _RESULT_FIELDS[command]
+
+
+def _worker_schema(command: str) -> str:
+    """The worker's output as a Spark DDL schema."""
+    return ", ".join(f"{n} {t}" for n, t in _worker_fields(command))
+
+
+_WORKER_FIELDS = _worker_fields("derive")
+_WORKER_SCHEMA = _worker_schema("derive")
 
 #: Columns of OUT/bands, in order (the store's, then the extras).
 BAND_COLUMNS: Tuple[str, ...] = (
@@ -219,8 +279,33 @@ RUN_COLUMNS: Tuple[str, ...] = (
     "recording",
 )
 
-# Analysis options of `railrough derive` the job passes on (keyword names of railrough.derive).
-_OPTION_NAMES = ("start", "segment_length", "segments", "overlap", "speed", "point_h")
+# Analysis options each command passes on (keyword names of railrough.derive/identify/separate,
+# the CLI's long options in snake_case).
+_OPTION_NAMES: Dict[str, Tuple[str, ...]] = {
+    "derive": ("start", "segment_length", "segments", "overlap", "speed", "point_h"),
+    "identify": (
+        "start",
+        "segment_length",
+        "segments",
+        "overlap",
+        "speed",
+        "roughness_order",
+        "roughness_bands",
+        "fmin",
+        "fmax",
+    ),
+    "separate": (
+        "start",
+        "segment_length",
+        "segments",
+        "speed",
+        "revolutions",
+        "wheel_diameter",
+        "no_estimate_circumference",
+        "circumference_search",
+        "no_leak_correction",
+    ),
+}
 
 
 # --------------------------------------------------------------------------------------
@@ -241,62 +326,142 @@ def _model(model_toml: str) -> Any:
     return m
 
 
-def _column(pdf: pd.DataFrame, name: str) -> Optional[np.ndarray]:
-    """A sample column as float64 (nulls as NaN), or None when absent or entirely null."""
-    if name not in pdf.columns:
+def _arrow_column(table: Any, name: str) -> Optional[np.ndarray]:
+    """An Arrow table's column as a float64 numpy array (nulls as NaN), None when absent.
+
+    A float64 column without nulls in one chunk (what the job's grouped map hands over) is a
+    view of the Arrow buffer, not a copy."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    if name not in table.column_names:
         return None
-    col = pd.to_numeric(pdf[name], errors="coerce")
-    values = col.to_numpy(dtype=np.float64, na_value=np.nan)
-    if values.size == 0 or np.isnan(values).all():
+    col = table.column(name)
+    if col.type != pa.float64():
+        try:
+            col = pc.cast(col, pa.float64())
+        except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+            import railrough
+
+            raise railrough.InputError(
+                f"column {name} holds {col.type} values, not numbers"
+            ) from None
+    if isinstance(col, pa.ChunkedArray):  # a Table's column; a RecordBatch has Arrays
+        col = col.chunk(0) if col.num_chunks == 1 else col.combine_chunks()
+    return col.to_numpy(zero_copy_only=False)
+
+
+def _sample_arrays(samples: Any) -> Dict[str, Optional[np.ndarray]]:
+    """The sample columns of a run (a pyarrow Table, a pandas DataFrame or a mapping of
+    arrays) as float64 numpy arrays with NaN for nulls (None where a column is absent)."""
+    out: Dict[str, Optional[np.ndarray]] = {}
+    if hasattr(samples, "column_names"):  # pyarrow.Table or RecordBatch
+        for name in SAMPLE_COLUMNS:
+            out[name] = _arrow_column(samples, name)
+        return out
+    cols = samples.columns if isinstance(samples, pd.DataFrame) else samples
+    for name in SAMPLE_COLUMNS:
+        if name not in cols:
+            out[name] = None
+            continue
+        values = samples[name]
+        if isinstance(values, pd.Series):
+            values = pd.to_numeric(values, errors="coerce").to_numpy(
+                dtype=np.float64, na_value=np.nan
+            )
+        out[name] = np.asarray(values, dtype=np.float64)
+    return out
+
+
+def _some(values: Optional[np.ndarray]) -> Optional[np.ndarray]:
+    """`values`, or None when absent, empty or entirely NaN (a column a run does not use)."""
+    if values is None or values.size == 0 or np.isnan(values).all():
         return None
     return values
 
 
-def derive_run(
-    pdf: pd.DataFrame, model_toml: str, options: Optional[Dict[str, Any]] = None
-) -> Dict[str, Any]:
-    """Derives one run from its sample rows; returns ``derive --json``'s document as a dict.
-
-    `pdf` holds the run's rows in any order with ``time_s`` (s), ``accel_mps2`` (m/s^2) and
-    ``position_m`` (m) or ``speed_mps`` (m/s); `model_toml` is a model file's text;
-    `options` the keyword options of :func:`railrough.derive` (``start`` m,
-    ``segment_length`` m, ``segments``, ``overlap`` fraction, ``speed`` m/s constant,
-    ``point_h``). Rows are sorted by time (stably) and handed to the core as arrays exactly
-    as a CSV of the same rows in that order would be read, so the result equals the CLI's.
-    Raises ``railrough.InputError`` (a ``ValueError``) for a run that cannot be derived.
-    """
+def _prepare(
+    command: str, samples: Any, options: Optional[Dict[str, Any]]
+) -> Tuple[np.ndarray, Dict[str, Any]]:
+    """The acceleration (m/s^2) and keyword arguments (time s, position m or speed m/s,
+    the options) of one run for railrough.`command`, its rows sorted by time (stably)."""
     import railrough
 
-    options = dict(options or {})
-    if "time_s" not in pdf.columns:
+    cols = _sample_arrays(samples)
+    t, accel = cols["time_s"], cols["accel_mps2"]
+    if t is None:
         raise railrough.InputError("the run has no time_s column")
-    if "accel_mps2" not in pdf.columns:
+    if accel is None:
         raise railrough.InputError("the run has no accel_mps2 column")
-    t = pd.to_numeric(pdf["time_s"], errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
     missing = int(np.isnan(t).sum())
     if missing:
         raise railrough.InputError(
             f"{missing} of the run's {t.size} samples have no time_s (null or NaN)"
         )
-    order = np.argsort(t, kind="stable")
-    t = np.ascontiguousarray(t[order])
-    accel = pd.to_numeric(pdf["accel_mps2"], errors="coerce").to_numpy(
-        dtype=np.float64, na_value=np.nan
-    )
-    accel = np.ascontiguousarray(accel[order])
-    kwargs: Dict[str, Any] = {k: v for k, v in options.items() if v is not None}
-    position = _column(pdf, "position_m")
-    speed = _column(pdf, "speed_mps")
+    position, speed = _some(cols["position_m"]), _some(cols["speed_mps"])
+    order = None
+    if t.size > 1 and not bool(np.all(t[1:] >= t[:-1])):
+        order = np.argsort(t, kind="stable")
+
+    def arranged(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a if order is None else a[order])
+
+    kwargs: Dict[str, Any] = {
+        k: v for k, v in (options or {}).items() if v is not None and v is not False
+    }
+    unknown = sorted(set(kwargs) - set(_OPTION_NAMES[command]))
+    if unknown:
+        raise railrough.InputError(
+            f"{command}: unknown option(s) {', '.join(unknown)} "
+            f"(valid: {', '.join(_OPTION_NAMES[command])})"
+        )
     if position is not None:
-        kwargs["position"] = np.ascontiguousarray(position[order])
+        kwargs["position"] = arranged(position)
     elif speed is not None:
         if "speed" in kwargs:
             raise railrough.InputError(
                 "the run has a speed_mps column and a constant speed was given too"
             )
-        kwargs["speed"] = np.ascontiguousarray(speed[order])
-    report = railrough.derive(accel, model=_model(model_toml), time=t, **kwargs)
-    return report.to_dict()
+        kwargs["speed"] = arranged(speed)
+    kwargs["time"] = arranged(t)
+    return arranged(accel), kwargs
+
+
+def run_command(
+    command: str, samples: Any, model_toml: str, options: Optional[Dict[str, Any]] = None
+) -> Dict[str, Any]:
+    """Runs ``railrough COMMAND`` (derive, identify or separate) on one run's samples;
+    returns the command's ``--json`` document as a dict.
+
+    `samples` holds the run's rows in any order (a pyarrow Table, a pandas DataFrame or a
+    mapping of arrays) with ``time_s`` (s), ``accel_mps2`` (m/s^2) and ``position_m`` (m)
+    or ``speed_mps`` (m/s); `model_toml` is a model file's text; `options` the command's
+    keyword options (see ``_OPTION_NAMES``; e.g. ``start`` m, ``segment_length`` m,
+    ``segments``). Rows are sorted by time (stably) and handed to the core as arrays
+    exactly as a CSV of the same rows in that order would be read, so the result equals
+    the CLI's. Raises ``railrough.InputError`` (a ``ValueError``) for a run that cannot be
+    analysed.
+    """
+    accel, kwargs = _prepare(command, samples, options)
+    return _command_fn(command)(accel, model=_model(model_toml), **kwargs).to_dict()
+
+
+def _command_fn(command: str) -> Callable[..., Any]:
+    """railrough.derive, railrough.identify or railrough.separate."""
+    import railrough
+
+    return {
+        "derive": railrough.derive,
+        "identify": railrough.identify,
+        "separate": railrough.separate,
+    }[command]
+
+
+def derive_run(
+    samples: Any, model_toml: str, options: Optional[Dict[str, Any]] = None
+) -> Dict[str, Any]:
+    """``railrough derive --json`` of one run's samples (see :func:`run_command`)."""
+    return run_command("derive", samples, model_toml, options)
 
 
 def _flags(section: Dict[str, Any]) -> str:
@@ -310,46 +475,10 @@ def _flags(section: Dict[str, Any]) -> str:
     return ",".join(flags)
 
 
-def _frame(rows: List[Dict[str, Any]]) -> pd.DataFrame:
-    """The worker's rows as a DataFrame with nullable columns of the worker schema."""
-    data = {}
-    for name, kind in _WORKER_FIELDS:
-        values = [r.get(name) for r in rows]
-        dtype = _PANDAS_DTYPES[kind]
-        if dtype == "object":
-            data[name] = pd.Series(values, dtype=object)
-        else:
-            data[name] = pd.array(values, dtype=dtype)
-    return pd.DataFrame(data)
-
-
-def _run_rows(
-    run_key: int, report: Dict[str, Any], samples: int, first_position_m: float
-) -> List[Dict[str, Any]]:
-    """The rows of a derived run: its status row and one row per section x band."""
-    sections = report.get("sections", [])
-    skipped = report.get("skipped", [])
-    faults = report.get("faults", [])
-    rows: List[Dict[str, Any]] = [
-        {
-            "run_key": run_key,
-            "kind": "run",
-            "status": "ok",
-            "reason": "",
-            "samples": samples,
-            "sections": len(sections),
-            "sections_skipped": len(skipped),
-            "faults": len(faults),
-            "skipped_json": json.dumps(skipped),
-            "faults_json": json.dumps(faults),
-            "first_position_m": first_position_m,
-        }
-    ]
-    for s in sections:
+def _derive_rows(report: Dict[str, Any], add: Callable[..., None]) -> None:
+    """One row per section x band of a derive document."""
+    for s in report.get("sections", []):
         common = {
-            "run_key": run_key,
-            "kind": "band",
-            "first_position_m": first_position_m,
             "section": s["index"],
             "start_m": s["start_m"],
             "end_m": s["end_m"],
@@ -365,31 +494,132 @@ def _run_rows(
         }
         for b in s["bands"]:
             e = b.get("exceedance_db")
-            rows.append(
-                dict(
+            add(
+                common,
+                wavelength_m=b["wavelength_m"],
+                level_db=b["level_db"],
+                limit_db=b.get("limit_db"),
+                exceedance_db=e,
+                exceeds_limit=bool(e is not None and e > 0.0),
+                sleeper_passing=bool(b.get("sleeper_passing", False)),
+            )
+
+
+def _identify_rows(report: Dict[str, Any], add: Callable[..., None]) -> None:
+    """One row per section of an identify document (all of it in section_json)."""
+    for s in report.get("sections", []):
+        row = {name: s.get(name) for name, _ in _IDENTIFY_FIELDS}
+        row["section"] = s["index"]
+        flags = s.get("flags") or {}
+        row["flags"] = ",".join(k for k, v in flags.items() if v)
+        row["warnings"] = "; ".join(str(w) for w in s.get("warnings") or [])
+        row["section_json"] = json.dumps(s)
+        add(row)
+
+
+def _separate_rows(report: Dict[str, Any], add: Callable[..., None]) -> None:
+    """One row per section x component (rail, wheel, combined, ...) x band of a separate
+    document."""
+    for s in report.get("sections", []):
+        common = {
+            "section": s["index"],
+            "start_m": s["start_m"],
+            "end_m": s["end_m"],
+            "psd_end_m": s.get("psd_end_m"),
+            "speed_mps": s["speed_mps"],
+            "revolutions": s.get("revolutions"),
+            "circumference_m": (s.get("circumference") or {}).get("used_m"),
+        }
+        for component in SEPARATE_COMPONENTS:
+            part = s.get(component)
+            if not isinstance(part, dict):
+                continue
+            for b in part.get("bands", []):
+                add(
                     common,
+                    component=component,
                     wavelength_m=b["wavelength_m"],
                     level_db=b["level_db"],
                     limit_db=b.get("limit_db"),
-                    exceedance_db=e,
-                    exceeds_limit=bool(e is not None and e > 0.0),
-                    sleeper_passing=bool(b.get("sleeper_passing", False)),
+                    exceedance_db=b.get("exceedance_db"),
                 )
-            )
-    return rows
 
 
-def _failed_row(run_key: int, reason: str, samples: int) -> Dict[str, Any]:
-    return {
-        "run_key": run_key,
-        "kind": "run",
-        "status": "failed",
-        "reason": reason,
-        "samples": samples,
-        "sections": 0,
-        "sections_skipped": 0,
-        "faults": 0,
-    }
+_ROW_BUILDERS: Dict[str, Callable[[Dict[str, Any], Callable[..., None]], None]] = {
+    "derive": _derive_rows,
+    "identify": _identify_rows,
+    "separate": _separate_rows,
+}
+
+
+class _Columns:
+    """Output rows collected column by column and turned into one Arrow table (no pandas,
+    no per-row objects handed to Spark)."""
+
+    def __init__(self, command: str):
+        self.fields = _worker_fields(command)
+        self.data: Dict[str, List[Any]] = {name: [] for name, _ in self.fields}
+        self.n = 0
+
+    def add(self, *parts: Dict[str, Any], **values: Any) -> None:
+        row: Dict[str, Any] = {}
+        for p in parts:
+            row.update(p)
+        row.update(values)
+        for name, col in self.data.items():
+            col.append(row.get(name))
+        self.n += 1
+
+    def table(self) -> Any:
+        import pyarrow as pa
+
+        types = {"long": pa.int64(), "double": pa.float64(), "boolean": pa.bool_()}
+        return pa.table(
+            {
+                name: pa.array(self.data[name], type=types.get(kind, pa.string()))
+                for name, kind in self.fields
+            }
+        )
+
+
+def _result_table(
+    command: str, run_key: int, report: Dict[str, Any], samples: int, first_position_m: float
+) -> Any:
+    """The worker's Arrow table for an analysed run: its status row, then its result rows."""
+    skipped = report.get("skipped", [])
+    faults = report.get("faults", [])
+    out = _Columns(command)
+    out.add(
+        run_key=run_key,
+        kind="run",
+        status="ok",
+        reason="",
+        samples=samples,
+        sections=len(report.get("sections", [])),
+        sections_skipped=len(skipped),
+        faults=len(faults),
+        skipped_json=json.dumps(skipped),
+        faults_json=json.dumps(faults),
+        first_position_m=first_position_m,
+    )
+    base = {"run_key": run_key, "kind": "band", "first_position_m": first_position_m}
+    _ROW_BUILDERS[command](report, lambda *parts, **kw: out.add(base, *parts, **kw))
+    return out.table()
+
+
+def _failed_table(command: str, run_key: int, reason: str, samples: int) -> Any:
+    out = _Columns(command)
+    out.add(
+        run_key=run_key,
+        kind="run",
+        status="failed",
+        reason=reason,
+        samples=samples,
+        sections=0,
+        sections_skipped=0,
+        faults=0,
+    )
+    return out.table()
 
 
 def _reason(err: BaseException) -> str:
@@ -403,28 +633,49 @@ def _reason(err: BaseException) -> str:
     return f"{type(err).__name__}: {msg}" if msg else type(err).__name__
 
 
+def _as_pandas(fn: Callable[[Tuple[Any, ...], Any], Any]) -> Callable[..., pd.DataFrame]:
+    """A worker returning an Arrow table as a grouped-map function returning pandas, with
+    nullable columns so that a null stays null (not NaN) in Spark."""
+
+    def run(key: Tuple[Any, ...], pdf: pd.DataFrame) -> pd.DataFrame:
+        import pyarrow as pa
+
+        mapping = {
+            pa.int64(): pd.Int64Dtype(),
+            pa.float64(): pd.Float64Dtype(),
+            pa.bool_(): pd.BooleanDtype(),
+        }
+        return fn(key, pdf).to_pandas(types_mapper=mapping.get)
+
+    return run
+
+
+def _row_count(samples: Any) -> int:
+    """Samples (rows) of a run."""
+    return int(samples.num_rows if hasattr(samples, "num_rows") else len(samples))
+
+
 def _worker(
-    model_toml: str, options: Dict[str, Any]
-) -> Callable[[Tuple[Any, ...], pd.DataFrame], pd.DataFrame]:
-    """The function applied to each run's group: never raises for a bad run."""
+    model_toml: str, options: Dict[str, Any], command: str = "derive"
+) -> Callable[[Tuple[Any, ...], Any], Any]:
+    """The function applied to each run's group (a pandas DataFrame, or a pyarrow Table);
+    returns a pyarrow Table of the worker schema and never raises for a bad run (the job
+    runs it through :func:`_as_pandas` in ``groupBy().applyInPandas``)."""
 
-    def derive_group(key: Tuple[Any, ...], pdf: pd.DataFrame) -> pd.DataFrame:
-        run_key = int(key[0])
-        n = int(len(pdf))
+    def analyse_group(key: Tuple[Any, ...], samples: Any) -> Any:
+        k = key[0]
+        run_key = int(k.as_py() if hasattr(k, "as_py") else k)
         try:
-            report = derive_run(pdf.drop(columns=["run_key"], errors="ignore"), model_toml, options)
-            pos = _column(pdf, "position_m")
-            if pos is not None:
-                t = pd.to_numeric(pdf["time_s"], errors="coerce").to_numpy(np.float64)
-                first = float(pos[int(np.argmin(t))])
-            else:
-                first = 0.0
-            rows = _run_rows(run_key, report, n, first)
+            accel, kwargs = _prepare(command, samples, options)
+            n = int(accel.size)
+            report = _command_fn(command)(accel, model=_model(model_toml), **kwargs).to_dict()
+            pos = kwargs.get("position")
+            first = float(pos[0]) if isinstance(pos, np.ndarray) and pos.size else 0.0
+            return _result_table(command, run_key, report, n, first)
         except Exception as err:  # a bad run never stops the job: it is reported
-            rows = [_failed_row(run_key, _reason(err), n)]
-        return _frame(rows)
+            return _failed_table(command, run_key, _reason(err), _row_count(samples))
 
-    return derive_group
+    return analyse_group
 
 
 # --------------------------------------------------------------------------------------
@@ -525,7 +776,9 @@ def check_meta(meta: Dict[str, Any]) -> Tuple[Dict[str, Any], List[str]]:
 
 @dataclass
 class DeriveOutput:
-    """What :func:`derive_dataset` wrote: the two Parquet datasets and their run counts."""
+    """What a job wrote: the two Parquet datasets and their run counts. `bands_path` is the
+    result table (``OUT/bands`` of derive and separate, ``OUT/sections`` of identify) and
+    `band_rows` its row count."""
 
     bands_path: str
     runs_path: str
@@ -534,6 +787,8 @@ class DeriveOutput:
     band_rows: int
     #: The OUT/runs table (one row per run), as pandas.
     runs: pd.DataFrame
+    #: The command that ran: "derive", "identify" or "separate".
+    command: str = "derive"
 
 
 def _numeric(dt: Any) -> bool:
@@ -705,13 +960,18 @@ def _meta_frame(spark: Any, df: Any) -> Tuple[pd.DataFrame, pd.DataFrame]:
     distinct values of each column), sample counts, problems; and per file its row count."""
     from pyspark.sql import functions as F
 
-    aggs = [F.count(F.lit(1)).alias("samples"), F.max("_problem").alias("_problem")]
+    # First the distinct metadata combinations with their counts: a hash aggregation over
+    # the sample rows (min/max of strings over every row would sort them all); then the
+    # lowest and highest value of each column per (file, run) over those few rows.
+    keys = ["_file", "run_id", "_problem", *META_COLUMNS]
+    combos = df.groupBy(*keys).agg(F.count(F.lit(1)).alias("samples"))
+    aggs = [F.sum("samples").alias("samples"), F.max("_problem").alias("_problem")]
     for c in META_COLUMNS:
         # The lowest and highest value: they differ when a run has two values.
         aggs.append(F.min(c).alias(c))
         aggs.append(F.max(c).alias(f"_max_{c}"))
     per = (
-        df.groupBy("_file", "run_id")
+        combos.groupBy("_file", "run_id")
         .agg(*aggs)
         .withColumn("run_key", F.xxhash64("run_id"))
         .toPandas()
@@ -807,6 +1067,27 @@ def _write_atomic(spark: Any, df: Any, final: str, overwrite: bool) -> None:
         raise OSError(f"cannot move {tmp} to {final}")
 
 
+#: Rows per Arrow batch handed to the Python workers (Spark's default): sample rows to the
+#: packer (a block per run and batch), blocks to the grouped derivation.
+ARROW_BATCH_ROWS = 10_000
+
+#: The result table each command writes beside OUT/runs.
+RESULT_NAMES: Dict[str, str] = {"derive": "bands", "identify": "sections", "separate": "bands"}
+
+
+def _options_of(command: str, given: Dict[str, Any]) -> Dict[str, Any]:
+    """The command's options that were given (None and False left out); ValueError naming
+    an option the command does not take."""
+    out = {k: v for k, v in given.items() if v is not None and v is not False}
+    unknown = sorted(set(out) - set(_OPTION_NAMES[command]))
+    if unknown:
+        raise ValueError(
+            f"{command}: unknown option(s) {', '.join(unknown)} "
+            f"(valid: {', '.join(_OPTION_NAMES[command])})"
+        )
+    return out
+
+
 def derive_dataset(
     spark: Any,
     input_path: str,
@@ -835,32 +1116,158 @@ def derive_dataset(
     error. `partitions` bounds the number of partitions the runs are spread over (default:
     4 x the session's default parallelism; each partition holds whole runs).
     """
+    options = dict(
+        start=start,
+        segment_length=segment_length,
+        segments=segments,
+        overlap=overlap,
+        speed=speed,
+        point_h=point_h,
+    )
+    return run_dataset(
+        spark,
+        "derive",
+        input_path,
+        model_toml,
+        output,
+        options,
+        overwrite=overwrite,
+        progress=progress,
+        partitions=partitions,
+    )
+
+
+def identify_dataset(
+    spark: Any,
+    input_path: str,
+    model_toml: str,
+    output: str,
+    *,
+    overwrite: bool = False,
+    progress: bool = True,
+    partitions: Optional[int] = None,
+    **options: Any,
+) -> DeriveOutput:
+    """``railrough identify`` on every run of the dataset: writes ``output/sections`` (one
+    row per run x section: the identified ``foundation_stiffness`` N/m^2 and
+    ``foundation_damping`` N s/m^2 with their standard errors, the P2 frequencies in Hz,
+    flags and the whole section of ``identify --json`` as ``section_json``) and
+    ``output/runs``. Options as ``identify``'s, in snake_case (`start` m,
+    `segment_length` m, `segments`, `overlap`, `speed` m/s, `roughness_order`,
+    `roughness_bands`, `fmin` Hz, `fmax` Hz). Errors as :func:`derive_dataset`."""
+    return run_dataset(
+        spark,
+        "identify",
+        input_path,
+        model_toml,
+        output,
+        options,
+        overwrite=overwrite,
+        progress=progress,
+        partitions=partitions,
+    )
+
+
+def separate_dataset(
+    spark: Any,
+    input_path: str,
+    model_toml: str,
+    output: str,
+    *,
+    overwrite: bool = False,
+    progress: bool = True,
+    partitions: Optional[int] = None,
+    **options: Any,
+) -> DeriveOutput:
+    """``railrough separate`` on every run of the dataset: writes ``output/bands`` (one row
+    per run x section x component x band; ``component`` is ``rail``, ``wheel``,
+    ``combined`` or ``rail_psd_subtraction``, levels in dB re 1 um) and ``output/runs``.
+    Options as ``separate``'s, in snake_case (`start` m, `segment_length` m, `segments`,
+    `speed` m/s, `revolutions`, `wheel_diameter` m, `no_estimate_circumference`,
+    `circumference_search` percent, `no_leak_correction`). Errors as
+    :func:`derive_dataset`."""
+    return run_dataset(
+        spark,
+        "separate",
+        input_path,
+        model_toml,
+        output,
+        options,
+        overwrite=overwrite,
+        progress=progress,
+        partitions=partitions,
+    )
+
+
+def run_dataset(
+    spark: Any,
+    command: str,
+    input_path: str,
+    model_toml: str,
+    output: str,
+    options: Optional[Dict[str, Any]] = None,
+    *,
+    overwrite: bool = False,
+    progress: bool = True,
+    partitions: Optional[int] = None,
+) -> DeriveOutput:
+    """Runs `command` (``derive``, ``identify`` or ``separate``) on every run of the
+    dataset; see :func:`derive_dataset`, :func:`identify_dataset`,
+    :func:`separate_dataset`."""
     t0 = time.monotonic()
 
     def log(msg: str) -> None:
         if progress:
             print(f"railrough.spark: {msg} ({time.monotonic() - t0:.1f} s)", file=sys.stderr)
 
+    if command not in RESULT_NAMES:
+        raise ValueError(f"unknown command '{command}' (derive, identify or separate)")
+    _model(model_toml)  # a bad model fails here, on the driver, with the file's message
+    options = _options_of(command, dict(options or {}))
+    results_path = posixpath.join(output.rstrip("/"), RESULT_NAMES[command])
+    runs_path = posixpath.join(output.rstrip("/"), "runs")
+    if not overwrite:
+        for p in (results_path, runs_path):
+            if _exists(spark, p):
+                raise FileExistsError(f"{p} exists (use --overwrite to replace it)")
+    conf_key = "spark.sql.execution.arrow.maxRecordsPerBatch"
+    saved = spark.conf.get(conf_key, None)
+    spark.conf.set(conf_key, str(ARROW_BATCH_ROWS))
+    try:
+        return _run_dataset(
+            spark,
+            command,
+            input_path,
+            model_toml,
+            options,
+            results_path,
+            runs_path,
+            overwrite,
+            log,
+            partitions,
+        )
+    finally:
+        if saved is None:
+            spark.conf.unset(conf_key)
+        else:
+            spark.conf.set(conf_key, saved)
+
+
+def _run_dataset(
+    spark: Any,
+    command: str,
+    input_path: str,
+    model_toml: str,
+    options: Dict[str, Any],
+    results_path: str,
+    runs_path: str,
+    overwrite: bool,
+    log: Callable[[str], None],
+    partitions: Optional[int],
+) -> DeriveOutput:
     from pyspark import StorageLevel
     from pyspark.sql import functions as F
 
-    _model(model_toml)  # a bad model fails here, on the driver, with the file's message
-    options: Dict[str, Any] = {
-        "start": start,
-        "segment_length": segment_length,
-        "segments": segments,
-        "overlap": overlap,
-        "speed": speed,
-    }
-    if point_h:
-        options["point_h"] = True
-    options = {k: v for k, v in options.items() if v is not None}
-    bands_path = posixpath.join(output.rstrip("/"), "bands")
-    runs_path = posixpath.join(output.rstrip("/"), "runs")
-    if not overwrite:
-        for p in (bands_path, runs_path):
-            if _exists(spark, p):
-                raise FileExistsError(f"{p} exists (use --overwrite to replace it)")
     ingested = time.time()
     df, unreadable, present = _read_dataset(spark, input_path)
     per, files_seen = _meta_frame(spark, df)
@@ -906,32 +1313,42 @@ def derive_dataset(
         runs_meta["run_key"].duplicated(keep=False) if len(runs_meta) else pd.Series([], dtype=bool)
     )
     problems = runs_meta[runs_meta["_problem"].notna()]
-    good_keys = runs_meta.loc[runs_meta["_problem"].isna() & ~dup, "run_key"].tolist()
+    good = runs_meta["_problem"].isna() & ~dup
+    good_keys = runs_meta.loc[good, "run_key"].tolist()
     collided = runs_meta.loc[runs_meta["_problem"].isna() & dup, "run_id"].tolist()
 
-    worker = _worker(model_toml, options)
+    worker = _worker(model_toml, options, command)
+    schema = _worker_schema(command)
     keyed = df.withColumn("run_key", F.xxhash64("run_id"))
     results = []
     if good_keys:
-        keys_df = spark.createDataFrame([(int(k),) for k in good_keys], "run_key long")
-        samples = keyed.join(F.broadcast(keys_df), "run_key", "inner").select("run_key", *present)
+        if bool(good.all()) and not no_id:
+            samples = keyed.select("run_key", *present)  # every row belongs to a good run
+        else:
+            keys_df = spark.createDataFrame([(int(k),) for k in good_keys], "run_key long")
+            samples = keyed.join(F.broadcast(keys_df), "run_key", "inner").select(
+                "run_key", *present
+            )
         # One shuffle, into about one partition per run (at most `partitions`): the
-        # grouping below reuses this partitioning.
+        # grouping below reuses this partitioning. Each group reaches the worker as Arrow
+        # record batches (no pandas conversion).
         n = max(1, min(len(good_keys), partitions or 4 * spark.sparkContext.defaultParallelism))
         samples = samples.repartition(n, "run_key")
-        results.append(samples.groupBy("run_key").applyInPandas(worker, _WORKER_SCHEMA))
+        results.append(samples.groupBy("run_key").applyInPandas(_as_pandas(worker), schema))
     if collided:
-        # Grouped by the string id; the key in the output is the run's index in `collided`.
+        # Grouped by the string id; the key in the output is -1 - the run's index in `collided`.
         idx = {r: i for i, r in enumerate(collided)}
         sub = keyed.filter(F.col("run_id").isin(collided)).select("run_id", *present)
         sub = sub.repartition(len(collided), "run_id")
 
-        def by_id(key: Tuple[Any, ...], pdf: pd.DataFrame) -> pd.DataFrame:
-            out = worker((idx[key[0]],), pdf.drop(columns=["run_id"]))
-            out["run_key"] = pd.array([-1 - idx[key[0]]] * len(out), dtype="Int64")
-            return out
+        def by_id(key: Tuple[Any, ...], pdf: pd.DataFrame) -> Any:
+            import pyarrow as pa
 
-        results.append(sub.groupBy("run_id").applyInPandas(by_id, _WORKER_SCHEMA))
+            i = idx[key[0]]
+            out = worker((-1 - i,), pdf.drop(columns=["run_id"]))
+            return out.set_column(0, "run_key", pa.array([-1 - i] * out.num_rows, pa.int64()))
+
+        results.append(sub.groupBy("run_id").applyInPandas(_as_pandas(by_id), schema))
         for r, i in idx.items():
             runs_meta.loc[runs_meta["run_id"] == r, "run_key"] = -1 - i
 
@@ -953,20 +1370,24 @@ def derive_dataset(
             StorageLevel.MEMORY_AND_DISK
         )
         try:
-            bands = _bands(derived.filter(F.col("kind") == "band"), meta_sdf, ingested)
-            _write_atomic(spark, bands, bands_path, overwrite)
-            log(f"derived and wrote {bands_path}")
-            got = derived.filter(F.col("kind") == "run").toPandas()
+            rows = derived.filter(F.col("kind") == "band")
+            table = _results_out(command, rows, meta_sdf, ingested)
+            _write_atomic(spark, table, results_path, overwrite)
+            log(f"{'derived' if command == 'derive' else command} and wrote {results_path}")
+            got = derived.filter(F.col("kind") == "run").select(*(n for n, _ in _RUN_FIELDS))
+            got = got.toPandas()
         finally:
             derived.unpersist()
         key_to_id = dict(zip(runs_meta["run_key"].astype(int), runs_meta["run_id"]))
         for r in got.to_dict("records"):
-            r = {k: (None if v is pd.NA else v) for k, v in r.items()}
+            r = {k: (None if v is pd.NA or _isnan(v) else v) for k, v in r.items()}
             r["run_id"] = key_to_id[int(r["run_key"])]
             run_rows.append(r)
     else:
-        empty = spark.createDataFrame([], _WORKER_SCHEMA)
-        _write_atomic(spark, _bands(empty, meta_sdf, ingested), bands_path, overwrite)
+        empty = spark.createDataFrame([], schema)
+        _write_atomic(
+            spark, _results_out(command, empty, meta_sdf, ingested), results_path, overwrite
+        )
     for _, m in problems.iterrows():
         run_rows.append(
             {
@@ -985,10 +1406,51 @@ def derive_dataset(
     run_rows.extend(no_id)
     runs = _runs_table(run_rows, runs_meta)
     _write_atomic(spark, _runs_sdf(spark, runs), runs_path, overwrite)
-    band_rows = int(spark.read.parquet(bands_path).count())
+    result_rows = int(spark.read.parquet(results_path).count())
     log(f"wrote {runs_path}")
     ok = int((runs["status"] == "ok").sum())
-    return DeriveOutput(bands_path, runs_path, ok, int(len(runs) - ok), band_rows, runs)
+    return DeriveOutput(
+        results_path, runs_path, ok, int(len(runs) - ok), result_rows, runs, command
+    )
+
+
+def _isnan(v: Any) -> bool:
+    return isinstance(v, float) and math.isnan(v)
+
+
+def _results_out(command: str, rows: Any, meta_sdf: Any, ingested: float) -> Any:
+    """The result table of `command` from the workers' result rows and the run metadata."""
+    if command == "derive":
+        return _bands(rows, meta_sdf, ingested)
+    from pyspark.sql import functions as F
+
+    j = rows.join(F.broadcast(meta_sdf), "run_key", "inner")
+    sign = F.when(F.col("direction") == "decreasing", F.lit(-1.0)).otherwise(F.lit(1.0))
+    c0 = F.col("chainage_start_m")
+    ca = c0 + sign * (F.col("start_m") - F.col("first_position_m"))
+    cb = c0 + sign * (F.col("end_m") - F.col("first_position_m"))
+    cols = [F.col("run_id")]
+    for c in ("line", "date", "run_time", "direction", "track", "vehicle", "channel", "recording"):
+        cols.append(F.coalesce(F.col(c), F.lit("")).alias(c))
+    cols += [F.col(n) for n, _ in _RESULT_FIELDS[command]]
+    cols += [
+        F.least(ca, cb).alias("section_chainage_start_m"),
+        F.greatest(ca, cb).alias("section_chainage_end_m"),
+    ]
+    order = ["run_id", "section"]
+    if command == "separate":
+        order += ["component_order", "wavelength_order"]
+        comp = F.lit(len(SEPARATE_COMPONENTS))
+        for i, c in reversed(list(enumerate(SEPARATE_COMPONENTS))):
+            comp = F.when(F.col("component") == c, F.lit(i)).otherwise(comp)
+        j = j.withColumn("component_order", comp).withColumn(
+            "wavelength_order", -F.col("wavelength_m")
+        )
+        cols += [F.col("component_order"), F.col("wavelength_order")]
+        return (
+            j.select(*cols).sortWithinPartitions(*order).drop("component_order", "wavelength_order")
+        )
+    return j.select(*cols).sortWithinPartitions(*order)
 
 
 def _bands(band_rows: Any, meta_sdf: Any, ingested: float) -> Any:
@@ -1095,6 +1557,55 @@ def _overlap(s: str) -> float:
     return v
 
 
+def _common_arguments(d: argparse.ArgumentParser) -> None:
+    """The job options every subcommand takes (input, model, output, Spark)."""
+    d.add_argument(
+        "--input",
+        required=True,
+        metavar="DATASET",
+        help="Parquet dataset (file or folder; any Spark/Hadoop path)",
+    )
+    d.add_argument(
+        "--model", required=True, metavar="M.TOML", help="model file (TOML), read on the driver"
+    )
+    d.add_argument(
+        "--output",
+        required=True,
+        metavar="OUT",
+        help="output folder: the result table and OUT/runs are written",
+    )
+    d.add_argument(
+        "--master",
+        metavar="URL",
+        help="Spark master, e.g. local[2] (default: spark-submit's, else local[*])",
+    )
+    d.add_argument(
+        "--start",
+        type=_finite,
+        metavar="M",
+        help="start of the first section, m of position (default: each run's first sample)",
+    )
+    d.add_argument(
+        "--speed",
+        type=_positive,
+        metavar="M/S",
+        help="constant speed for runs with neither position_m nor speed_mps",
+    )
+    d.add_argument("--overwrite", action="store_true", help="replace the outputs if they exist")
+    d.add_argument(
+        "--partitions",
+        type=_count,
+        metavar="N",
+        help="spread the runs over at most N partitions (default: 4 x the default parallelism)",
+    )
+    d.add_argument(
+        "--spark-log-level",
+        default="FATAL",
+        metavar="LEVEL",
+        help="Spark's log level (default FATAL: the job reports bad files and runs itself)",
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m railrough.spark",
@@ -1111,26 +1622,7 @@ def _parser() -> argparse.ArgumentParser:
             "run: status ok/failed and the reason)."
         ),
     )
-    d.add_argument(
-        "--input",
-        required=True,
-        metavar="DATASET",
-        help="Parquet dataset (file or folder; any Spark/Hadoop path)",
-    )
-    d.add_argument(
-        "--model", required=True, metavar="M.TOML", help="model file (TOML), read on the driver"
-    )
-    d.add_argument(
-        "--output",
-        required=True,
-        metavar="OUT",
-        help="output folder: OUT/bands and OUT/runs are written",
-    )
-    d.add_argument(
-        "--master",
-        metavar="URL",
-        help="Spark master, e.g. local[2] (default: spark-submit's, else local[*])",
-    )
+    _common_arguments(d)
     d.add_argument(
         "--segment-length", type=_positive, metavar="M", help="segment length, m (default 4)"
     )
@@ -1142,37 +1634,66 @@ def _parser() -> argparse.ArgumentParser:
         help="overlap of consecutive segments (default 0.5)",
     )
     d.add_argument(
-        "--start",
-        type=_finite,
-        metavar="M",
-        help="start of the first section, m of position (default: each run's first sample)",
-    )
-    d.add_argument(
-        "--speed",
-        type=_positive,
-        metavar="M/S",
-        help="constant speed for runs with neither position_m nor speed_mps",
-    )
-    d.add_argument(
         "--point-h",
         action="store_true",
         help="divide by |H|^2 at each line (the paper's Eq. (1) literally)",
     )
-    d.add_argument(
-        "--overwrite", action="store_true", help="replace OUT/bands and OUT/runs if they exist"
+    i = sub.add_parser(
+        "identify",
+        help="identify the track foundation of every run (one row per run x section)",
+        description=(
+            "Identifies the track foundation stiffness and damping per section of every run "
+            "as `railrough identify` does and writes OUT/sections (one row per run x section) "
+            "and OUT/runs."
+        ),
     )
-    d.add_argument(
-        "--partitions",
-        type=_count,
-        metavar="N",
-        help="spread the runs over at most N partitions (default: 4 x the default parallelism)",
+    _common_arguments(i)
+    i.add_argument(
+        "--segment-length", type=_positive, metavar="M", help="segment length, m (default 8)"
     )
-    d.add_argument(
-        "--spark-log-level",
-        default="FATAL",
-        metavar="LEVEL",
-        help="Spark's log level (default FATAL: the job reports bad files and runs itself)",
+    i.add_argument("--segments", type=_count, metavar="N", help="segments per section (default 30)")
+    i.add_argument(
+        "--overlap",
+        type=_overlap,
+        metavar="FRACTION",
+        help="overlap of consecutive segments (default 0.5)",
     )
+    i.add_argument(
+        "--roughness-order", type=int, metavar="N", help="fit one roughness model of this order"
+    )
+    i.add_argument("--roughness-bands", metavar="TERM", help="the roughness model's band term")
+    i.add_argument("--fmin", type=_positive, metavar="HZ", help="lower edge of the fit window, Hz")
+    i.add_argument("--fmax", type=_positive, metavar="HZ", help="upper edge of the fit window, Hz")
+    s = sub.add_parser(
+        "separate",
+        help="separate wheel and rail roughness of every run (one row per run x section x band)",
+        description=(
+            "Separates wheel and rail roughness by synchronous averaging as `railrough "
+            "separate` does and writes OUT/bands (one row per run x section x component x "
+            "band) and OUT/runs."
+        ),
+    )
+    _common_arguments(s)
+    s.add_argument(
+        "--revolutions", type=_count, metavar="N", help="wheel revolutions per section (18)"
+    )
+    s.add_argument(
+        "--wheel-diameter", type=_positive, metavar="M", help="nominal wheel diameter, m"
+    )
+    s.add_argument(
+        "--no-estimate-circumference",
+        action="store_true",
+        help="use the nominal circumference as it is",
+    )
+    s.add_argument(
+        "--circumference-search",
+        type=_positive,
+        metavar="PERCENT",
+        help="half-width of the circumference search, percent",
+    )
+    s.add_argument("--no-leak-correction", action="store_true", help="report the levels as derived")
+    s.add_argument("--segment-length", type=_positive, metavar="M", help="segment length, m")
+    s.add_argument("--segments", type=_count, metavar="N", help="segments per section")
     return p
 
 
@@ -1195,7 +1716,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     # From a notebook or a test with a session running, the job runs in it (and leaves it).
     existing = SparkSession.getActiveSession()
-    builder = SparkSession.builder.appName("railrough derive")
+    builder = SparkSession.builder.appName(f"railrough {args.command}")
     if args.master:
         builder = builder.master(args.master)
         if args.master.startswith("local"):
@@ -1204,18 +1725,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     spark = existing or builder.getOrCreate()
     if existing is None:
         spark.sparkContext.setLogLevel(args.spark_log_level)
+    options = {name: getattr(args, name, None) for name in _OPTION_NAMES[args.command]}
     try:
-        out = derive_dataset(
+        out = run_dataset(
             spark,
+            args.command,
             args.input,
             model_toml,
             args.output,
-            start=args.start,
-            segment_length=args.segment_length,
-            segments=args.segments,
-            overlap=args.overlap,
-            speed=args.speed,
-            point_h=args.point_h,
+            options,
             overwrite=args.overwrite,
             partitions=args.partitions,
         )
@@ -1225,9 +1743,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     finally:
         if existing is None:
             spark.stop()
+    what = {"derive": "derived", "identify": "identified", "separate": "separated"}
     print(
-        f"{out.runs_ok} run(s) derived, {out.runs_failed} failed; {out.band_rows} band rows "
-        f"in {out.bands_path}, run status in {out.runs_path}",
+        f"{out.runs_ok} run(s) {what[args.command]}, {out.runs_failed} failed; "
+        f"{out.band_rows} rows in {out.bands_path}, run status in {out.runs_path}",
         file=sys.stderr,
     )
     return 0

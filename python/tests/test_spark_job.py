@@ -448,3 +448,71 @@ def test_derive_dataset_from_a_session_with_options(session, dataset, tmp_path):
     default = _cli_doc(dataset, "R1")
     assert again.runs_ok == 1
     assert again.band_rows == sum(len(s["bands"]) for s in default["sections"])
+
+
+def _cli_json(command: str, dataset, run_id: str, *extra: str) -> dict:
+    """`railrough COMMAND --json` on a CSV of the run's samples (the CLI's own reading)."""
+    csv = dataset["work"] / f"{run_id}-{command}.csv"
+    if not csv.exists():
+        _write_csv(csv, dataset["csvs"][run_id][1])
+    p = subprocess.run(
+        [str(_binary()), "-q", command, str(csv), "--model", str(MODEL), "--json", *extra],
+        capture_output=True,
+        text=True,
+    )
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout)
+
+
+@pytest.fixture(scope="module")
+def small(dataset, tmp_path_factory):
+    """R1 (over two files) and R4 (too short) only: the identify and separate jobs."""
+    ds = tmp_path_factory.mktemp("spark-small")
+    for f in ("r1-a.parquet", "r1-b.parquet", "r4.parquet"):
+        (ds / f).write_bytes((dataset["path"] / f).read_bytes())
+    return ds
+
+
+def test_identify_job_sections_equal_the_cli_identify_json(session, dataset, small, tmp_path):
+    out = tmp_path / "out"
+    args = ["--input", str(small), "--model", str(MODEL), "--output", str(out)]
+    assert rs.main(["identify", *args, "--master", "local[2]"]) == 0
+    runs = pd.read_parquet(out / "runs").set_index("run_id")
+    assert runs.status.to_dict() == {"R1": "ok", "R4": "failed"}
+    assert runs.loc["R4"].reason
+    sections = pd.read_parquet(out / "sections").sort_values("section")
+    doc = _cli_json("identify", dataset, "R1")
+    assert len(sections) == len(doc["sections"]) > 0
+    assert runs.loc["R1"].sections == len(doc["sections"])
+    for row, s in zip(sections.itertuples(index=False), doc["sections"]):
+        assert row.run_id == "R1" and row.line == "L1"
+        # The whole section, and its numbers as columns, exactly as the CLI prints them.
+        assert json.loads(row.section_json) == s
+        for k in ("start_m", "end_m", "foundation_stiffness", "foundation_damping"):
+            assert getattr(row, k) == s[k], k
+        assert row.stiffness_std_error == s["stiffness_std_error"]
+        assert bool(row.trustworthy) == s["trustworthy"]
+        assert row.flags == ",".join(k for k, v in s["flags"].items() if v)
+    assert json.loads(runs.loc["R1"].faults_json) == doc["faults"]
+
+
+def test_separate_job_bands_equal_the_cli_separate_json(session, dataset, small, tmp_path):
+    out = tmp_path / "out"
+    args = ["--input", str(small), "--model", str(MODEL), "--output", str(out)]
+    assert rs.main(["separate", *args, "--master", "local[2]", "--revolutions", "16"]) == 0
+    runs = pd.read_parquet(out / "runs").set_index("run_id")
+    assert runs.status.to_dict() == {"R1": "ok", "R4": "failed"}
+    bands = pd.read_parquet(out / "bands")
+    doc = _cli_json("separate", dataset, "R1", "--revolutions", "16")
+    assert len(doc["sections"]) > 0 and set(bands.run_id) == {"R1"}
+    for s in doc["sections"]:
+        mine = bands[bands.section == s["index"]]
+        assert set(mine.revolutions) == {16}
+        assert set(mine.end_m) == {s["end_m"]} and set(mine.start_m) == {s["start_m"]}
+        assert set(mine.circumference_m) == {s["circumference"]["used_m"]}
+        for component in rs.SEPARATE_COMPONENTS:
+            got = mine[mine.component == component]
+            expected = s[component]["bands"]
+            assert list(got.wavelength_m) == [b["wavelength_m"] for b in expected], component
+            assert list(got.level_db) == [b["level_db"] for b in expected], component
+            assert [_none(v) for v in got.limit_db] == [b["limit_db"] for b in expected]

@@ -76,8 +76,9 @@ def test_derive_run_passes_the_options_on():
 
 def _worker_rows(pdf, options=None):
     out = rs._worker(MODEL_TOML, options or {})((np.int64(42),), pdf.assign(run_key=42))
-    assert list(out.columns) == [n for n, _ in rs._WORKER_FIELDS]
-    return out
+    assert out.column_names == [n for n, _ in rs._WORKER_FIELDS]
+    assert str(out.schema.types[0]) == "int64"
+    return out.to_pandas()
 
 
 def test_worker_turns_a_run_into_one_status_row_and_one_row_per_band():
