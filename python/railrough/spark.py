@@ -1,11 +1,15 @@
-"""Rail roughness for a fleet on Apache Spark: ``python -m railrough.spark derive``.
+"""Rail roughness for a fleet on Apache Spark: ``python -m railrough.spark derive`` (and
+``identify``, ``separate``).
 
-The job reads a Parquet dataset of axle-box samples, one row per sample, derives every run
-with the Rust core inside the Spark workers and writes two Parquet datasets::
+The job reads a Parquet dataset of axle-box samples, one row per sample, runs every run
+through the Rust core inside the Spark workers and writes two Parquet datasets::
 
-    python -m railrough.spark derive --input DATASET --model m.toml --output OUT [--master local[2]]
+    python -m railrough.spark derive   --input DATASET --model m.toml --output OUT [--master local[2]]
+    python -m railrough.spark identify --input DATASET --model m.toml --output OUT
+    python -m railrough.spark separate --input DATASET --model m.toml --output OUT
 
-or, from a notebook with a running session, :func:`derive_dataset`.
+or, from a notebook with a running session, :func:`derive_dataset`,
+:func:`identify_dataset`, :func:`separate_dataset`.
 
 Input
 -----
@@ -53,20 +57,36 @@ give one section (too short, never moving, all faults, time not increasing), whe
 sample column is missing or is not a number, or when its file cannot be read; the other
 runs complete.
 
+``identify`` writes ``OUT/sections`` (one row per run x section: ``run_id``, the run
+metadata, ``section``, ``start_m``, ``end_m``, ``speed_mps``, ``segments_used``,
+``foundation_stiffness`` N/m^2, ``foundation_damping`` N s/m^2, their standard errors,
+``ballast_*`` for the discrete track models, ``fitted_p2_hz``, ``detected_peak_hz``,
+``residual_rms_db``, ``trustworthy``, ``converged``, ``termination``, ``flags`` (the true
+ones, comma-separated), ``warnings`` and ``section_json``, the section of
+``identify --json`` as it is). ``separate`` writes ``OUT/bands`` (one row per run x section
+x component x band: ``component`` ``rail``, ``wheel``, ``combined`` or
+``rail_psd_subtraction``, with ``wavelength_m``, ``level_db``, ``limit_db``,
+``exceedance_db`` and the section's ``start_m``, ``end_m``, ``psd_end_m``, ``speed_mps``,
+``revolutions``, ``circumference_m``). Both with ``OUT/runs`` as above.
+
 Why ``applyInPandas``
 ---------------------
-A run's derivation needs the whole run as contiguous arrays sorted by time (the Welch
+A run's analysis needs the whole run as contiguous arrays sorted by time (the Welch
 sections are cut in metres along the run, and the fault scan looks at neighbouring
 samples). ``groupBy(run).applyInPandas`` gives exactly that: Spark shuffles the samples so
 that each run arrives whole at one Python worker, as Arrow columns converted to numpy
-without a per-row Python object. ``mapInArrow`` would save the pandas step but hands over
-arbitrary batches: the job would have to repartition and sort by run itself and stitch runs
-back together across batches, for no saving in memory (a run must be whole in memory
-either way). Only numeric columns and an integer run key (``xxhash64(run_id)``) travel
-through the shuffle; the string metadata is aggregated once per run and joined back onto the
-(small) band table. Peak memory of a Python worker is therefore about 4 x (number of
-samples of the largest run) x 8 bytes x (number of sample columns) (Arrow buffers, the
-pandas frame, the sorted arrays and the core's own copy).
+without a per-row Python object. Two alternatives were measured on pyspark 4.3 (3.07 M
+samples, local[1], warm JVM, CPU seconds of the JVM and the Python workers together for the
+shuffle and the grouped derivation): ``applyInPandas`` 6.3-7.9 s, ``applyInArrow`` (no
+pandas step) 7.8-9.7 s, and packing each Arrow batch's samples into one binary row per run
+with ``mapInArrow`` before the shuffle (a few rows per run to shuffle and sort instead of
+every sample) 10.6 s: the row-to-Arrow conversion Spark does before any Python code runs
+costs more than what they save. Only numeric columns and an integer run key
+(``xxhash64(run_id)``) travel through the shuffle; the string metadata is counted once per
+distinct value (a hash aggregation, not a sort of every row) and joined back onto the
+(small) result table. The worker builds its rows as one Arrow table. Peak memory of a
+Python worker is about 200 bytes per sample of the largest run with position and time
+(the Arrow buffers, the pandas frame, the sorted arrays and the core's own copy).
 
 Nothing native crosses a process boundary: the model goes to the workers as TOML text
 (``railrough.Model.from_toml_str``), the samples as numpy arrays, the results come back as
@@ -97,6 +117,10 @@ warnings.filterwarnings("ignore", message="PySpark does not yet fully support pa
 
 __all__ = [
     "derive_dataset",
+    "identify_dataset",
+    "separate_dataset",
+    "run_dataset",
+    "run_command",
     "derive_run",
     "DeriveOutput",
     "main",

@@ -8,10 +8,12 @@ sample (run_id, time_s, position_m, accel_mps2, line, date), then times
   - `python -m railrough.spark derive` with --master local[1];
   - the same with --master local[2];
 
-end to end (JVM start, reading and writing included), and reports samples per second, the
-job's own derive phase (from its progress lines), and the peak memory: for the CLI the
-largest process's peak RSS; for Spark, sampled every 0.2 s from /proc, the JVM (driver and
-executor in local mode) and the Python workers together and apart.
+end to end (JVM start, reading and writing included), and reports samples per second of
+wall time and per CPU second (user + system of every process: on a machine shared with other
+work the second is the fair figure per core), the job's own derive phase (from its progress
+lines), and the peak memory: for the CLI the largest process's peak RSS; for Spark, sampled
+every 0.2 s from /proc, the JVM (driver and executor in local mode) and the Python workers
+together and apart.
 
     python3 reference/bench/spark_bench.py [--runs 20] [--minutes 10] [--work DIR]
 
@@ -97,18 +99,28 @@ class Sampler(threading.Thread):
         self.root, self.period = root_pid, period_s
         self.peak = {"jvm": 0, "python_workers": 0, "python_worker_max": 0, "total": 0}
         self.stop = threading.Event()
+        # CPU seconds (user + system) of every process of the tree, the last value seen.
+        self.cpu_ticks: dict = {}
+
+    def cpu_s(self) -> float:
+        """CPU seconds used by the tree (the driver, the JVM and the Python workers)."""
+        return sum(self.cpu_ticks.values()) / os.sysconf("SC_CLK_TCK")
 
     @staticmethod
-    def _children() -> dict:
+    def _children() -> tuple:
+        """Children of every process, and each process's CPU ticks (utime + stime)."""
         kids: dict = {}
+        ticks: dict = {}
         for st in glob.glob("/proc/[0-9]*/stat"):
             try:
                 with open(st) as f:
                     fields = f.read().rsplit(")", 1)[1].split()
-                kids.setdefault(int(fields[1]), []).append(int(st.split("/")[2]))
+                pid = int(st.split("/")[2])
+                kids.setdefault(int(fields[1]), []).append(pid)
+                ticks[pid] = int(fields[11]) + int(fields[12])
             except (OSError, IndexError, ValueError):
                 pass
-        return kids
+        return kids, ticks
 
     @staticmethod
     def _rss_and_name(pid: int):
@@ -124,12 +136,15 @@ class Sampler(threading.Thread):
 
     def run(self):
         while not self.stop.is_set():
-            kids = self._children()
+            kids, ticks = self._children()
             todo, tree = [self.root], []
             while todo:
                 p = todo.pop()
                 tree.append(p)
                 todo.extend(kids.get(p, []))
+            for p in tree:
+                if p in ticks:
+                    self.cpu_ticks[p] = max(self.cpu_ticks.get(p, 0), ticks[p])
             jvm = workers = wmax = 0
             for p in tree[1:]:
                 rss, cmd = self._rss_and_name(p)
@@ -148,11 +163,11 @@ class Sampler(threading.Thread):
             time.sleep(self.period)
 
 
-def time_spark(dataset: Path, out: Path, master: str) -> dict:
+def time_spark(dataset: Path, out: Path, master: str, module: str = "railrough.spark") -> dict:
     cmd = [
         sys.executable,
         "-m",
-        "railrough.spark",
+        module,
         "derive",
         "--input",
         str(dataset),
@@ -178,7 +193,12 @@ def time_spark(dataset: Path, out: Path, master: str) -> dict:
         raise SystemExit(f"{master}: the job failed:\n{err[-3000:]}")
     marks = dict(re.findall(r"railrough\.spark: (read|derived) .*\(([\d.]+) s\)$", err, re.M))
     derive_s = float(marks["derived"]) - float(marks["read"]) if len(marks) == 2 else None
-    return {"wall_s": wall, "derive_phase_s": derive_s, "peak_rss_bytes": sampler.peak}
+    return {
+        "wall_s": wall,
+        "cpu_s": sampler.cpu_s(),
+        "derive_phase_s": derive_s,
+        "peak_rss_bytes": sampler.peak,
+    }
 
 
 def time_cli(files: list, out: Path) -> dict:
@@ -196,7 +216,11 @@ def time_cli(files: list, out: Path) -> dict:
     wall = time.monotonic() - t0
     if os.waitstatus_to_exitcode(status) != 0:
         raise SystemExit("the CLI loop failed")
-    return {"wall_s": wall, "peak_rss_bytes": ru.ru_maxrss * 1024}
+    return {
+        "wall_s": wall,
+        "cpu_s": ru.ru_utime + ru.ru_stime,
+        "peak_rss_bytes": ru.ru_maxrss * 1024,
+    }
 
 
 def check_same(cli_dir: Path, spark_out: Path) -> dict:
@@ -230,7 +254,18 @@ def main() -> int:
         "--work", type=Path, default=Path(tempfile.gettempdir()) / "railrough-spark-bench"
     )
     ap.add_argument("--json", type=Path, help="also write the results here")
+    ap.add_argument(
+        "--masters",
+        default="local[1],local[2]",
+        help="Spark masters to time, comma-separated (default local[1],local[2])",
+    )
+    ap.add_argument(
+        "--module",
+        default="railrough.spark",
+        help="the job's module (to time another version of it; default railrough.spark)",
+    )
     a = ap.parse_args()
+    masters = [m for m in a.masters.split(",") if m]
     ds = a.work / f"samples-{a.runs}x{a.minutes:g}min"
     if not (ds / "_COMPLETE").exists():
         shutil.rmtree(ds, ignore_errors=True)
@@ -252,14 +287,20 @@ def main() -> int:
         "cores": os.cpu_count(),
     }
     results["cli_loop"] = time_cli(files, a.work / "cli")
-    for master in ("local[1]", "local[2]"):
-        results[master] = time_spark(ds, a.work / f"out-{master[6]}", master)
-        results[master]["against_cli"] = check_same(a.work / "cli", a.work / f"out-{master[6]}")
+    for master in masters:
+        out = a.work / f"out-{re.sub(r'[^0-9A-Za-z]+', '-', master)}"
+        results[master] = time_spark(ds, out, master, a.module)
+        results[master]["against_cli"] = check_same(a.work / "cli", out)
     print(f"{a.runs} runs x {a.minutes:g} min = {samples:,} samples at 25.6 kHz")
-    print(f"{'':12} {'wall s':>8} {'samples/s':>12} {'derive phase s':>15} {'peak RSS':>30}")
-    for k in ("cli_loop", "local[1]", "local[2]"):
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(
+        f"{'':12} {'wall s':>8} {'samples/s':>12} {'CPU s':>8} {'samples/CPU s':>14} "
+        f"{'derive phase s':>15} {'peak RSS':>30}"
+    )
+    for k in ("cli_loop", *masters):
         r = results[k]
         r["samples_per_s"] = samples / r["wall_s"]
+        r["samples_per_cpu_s"] = samples / r["cpu_s"] if r["cpu_s"] > 0 else None
         peak = r["peak_rss_bytes"]
         if isinstance(peak, dict):
             mb = {k: v / 2**20 for k, v in peak.items()}
@@ -271,8 +312,12 @@ def main() -> int:
         else:
             mem = f"{peak / 2**20:.0f} MB (largest process)"
             phase = "-"
-        print(f"{k:12} {r['wall_s']:8.1f} {r['samples_per_s']:12,.0f} {phase:>15} {mem:>30}")
-    for master in ("local[1]", "local[2]"):
+        per_cpu = f"{r['samples_per_cpu_s']:14,.0f}" if r["samples_per_cpu_s"] else f"{'-':>14}"
+        print(
+            f"{k:12} {r['wall_s']:8.1f} {r['samples_per_s']:12,.0f} {r['cpu_s']:8.1f} "
+            f"{per_cpu} {phase:>15} {mem:>30}"
+        )
+    for master in masters:
         c = results[master]["against_cli"]
         print(
             f"{master}: {c['identical']} of {c['bands']} band levels identical to the CLI's, "
