@@ -175,7 +175,7 @@ fn bad_arguments_fail_without_panicking() {
     let model = write_model(TABLE1);
     let m = model.to_str().unwrap();
     let out = railrough(&["model", "--model", m, "--fmin", "100", "--fmax", "10"]);
-    assert_clean_failure(&out, "--fmin");
+    assert_clean_failure(&out, "--from-hz");
     let out = railrough(&["model", "--model", m, "--plot", "out.jpg"]);
     assert_clean_failure(&out, ".svg or .png");
 

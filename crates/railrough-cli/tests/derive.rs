@@ -273,23 +273,30 @@ fn text_report_csv_map_and_plots() {
     );
     assert_eq!(
         text.matches("bands (").count(),
-        6,
-        "a summary line per section, twice"
+        3,
+        "one summary line per section, once"
     );
 
-    let map = std::fs::read_to_string(&csv).unwrap();
-    let lines: Vec<&str> = map.lines().collect();
-    assert_eq!(lines.len(), 4, "header and 3 sections: {map}");
-    let header: Vec<&str> = lines[0].split(',').collect();
-    assert_eq!(&header[..3], &["start_m", "end_m", "speed_mps"]);
+    // The long table: one row per section x band of the sections' band union.
+    let table = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(
+        lines[0],
+        "channel,section,start_m,end_m,speed_mps,wavelength_m,level_db,limit_db,\
+         exceedance_db,resolved,trustworthy"
+    );
+    let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split(',').collect()).collect();
+    assert!(rows.iter().all(|r| r.len() == 11), "{table}");
+    let sections: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[1]).collect();
+    assert_eq!(sections.len(), 3, "{table}");
+    assert_eq!(
+        rows.len() % 3,
+        0,
+        "every section has a row per band: {table}"
+    );
     // Segments of 1 m report from the 0.25 m band.
-    assert_eq!(header[3], "L_0.25m");
-    assert!(header[3..]
-        .iter()
-        .all(|h| h.starts_with("L_") && h.ends_with('m')));
-    for l in &lines[1..] {
-        assert_eq!(l.split(',').count(), header.len(), "{l}");
-    }
+    assert_eq!(rows[0][5], "0.25");
+    assert!(rows.iter().all(|r| r[0] == "accel_mps2" && r[9] == "true"));
 
     for i in 0..3 {
         let svg = std::fs::read_to_string(dir.join(format!("section-{i:03}.svg"))).unwrap();

@@ -7,6 +7,7 @@
 //! | roughness spectra per section (paper Section 2.1) | [`derive`] | [`derive_file`] | [`DeriveReport`] |
 //! | track foundation from the P2 resonance (Section 4) | [`identify`] | [`identify_file`] | [`IdentifyReport`] |
 //! | wheel and rail roughness separated (Section 5) | [`separate`] | [`separate_file`] | [`SeparateReport`] |
+//! | several acceleration channels (left and right axle box) | | [`derive_channels_file`], [`identify_channels_file`], [`separate_channels_file`] | [`Channels`] |
 //! | a simulated recording | | [`simulate_file`] | [`SimulatedRecording`] |
 //!
 //! Each job takes a [`Model`] ([`load_model`], [`model_from_toml_str`],
@@ -74,8 +75,11 @@
 // and occur at most once per job, so they are returned unboxed.
 #![allow(clippy::result_large_err)]
 
+pub mod channels;
 mod derive;
 pub mod error;
+#[cfg(feature = "plots")]
+pub mod figures;
 mod files;
 mod identify;
 mod model;
@@ -90,7 +94,12 @@ pub mod reproduce;
 mod separate;
 pub mod simulate;
 mod stream;
+pub mod table;
 
+pub use channels::{
+    derive_channels_file, identify_channels_file, parse_channels, separate_channels_file,
+    ChannelReport, Channels,
+};
 pub use derive::{
     DeriveBand, DeriveModelReport, DeriveReport, DeriveSection, DeriveSettingsReport,
     TrackFileReport, TrackReport, VehicleReport, WheelSpectrumReport,
@@ -102,7 +111,7 @@ pub use identify::{
     RoughnessReport, WindowReport,
 };
 pub use model::{load_model, model_from_keys, model_from_toml_str};
-pub use options::{DeriveOptions, IdentifyOptions, SeparateOptions};
+pub use options::{ColumnsTable, DeriveOptions, IdentifyOptions, SeparateOptions};
 pub use recording::FaultReport;
 pub use report::{position_source, RecordingSummary};
 pub use separate::{SeparateReport, SeparateSection, SeparateSettingsReport, WheelOutReport};

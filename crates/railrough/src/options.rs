@@ -500,3 +500,102 @@ macro_rules! column_options {
     )*};
 }
 column_options!(DeriveOptions, IdentifyOptions, SeparateOptions);
+
+/// A `[columns]` table: which columns of a recording hold what, and its delimiter, for a
+/// logger's or pandas' files, kept beside the model file instead of repeated as options.
+///
+/// ```toml
+/// [columns]
+/// time = "t"                              # s
+/// accel = ["left=acc_l", "right=acc_r"]   # m/s^2; one name, or a list of channels
+/// position = "x"                          # m
+/// # speed = "v"                           # m/s
+/// delimiter = "semicolon"                 # comma, semicolon, tab or pipe
+/// ```
+///
+/// Every key is optional; an option given on the command line wins over the table.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ColumnsTable {
+    /// The time column (s).
+    pub time: Option<String>,
+    /// The acceleration channels (m/s^2), each `COLUMN` or `LABEL=COLUMN`.
+    #[serde(deserialize_with = "one_or_many")]
+    pub accel: Vec<String>,
+    /// The position column (m).
+    pub position: Option<String>,
+    /// The speed column (m/s).
+    pub speed: Option<String>,
+    /// The field delimiter: `comma`, `semicolon`, `tab` or `pipe`.
+    pub delimiter: Option<String>,
+}
+
+/// A string or a list of strings.
+fn one_or_many<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<String>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum OneOrMany {
+        One(String),
+        Many(Vec<String>),
+    }
+    Ok(match OneOrMany::deserialize(d)? {
+        OneOrMany::One(s) => vec![s],
+        OneOrMany::Many(v) => v,
+    })
+}
+
+impl ColumnsTable {
+    /// The `[columns]` table of the TOML text `text` (other tables are ignored, so a model
+    /// or simulation file can hold it); no table: every column by its standard name.
+    pub fn from_toml_str(text: &str) -> Result<ColumnsTable, Error> {
+        #[derive(Deserialize)]
+        struct File {
+            #[serde(default)]
+            columns: Option<toml::Value>,
+        }
+        let file: File = toml::from_str(text)
+            .map_err(|e| Error::invalid_text(format!("not a TOML file: {}", e.message())))?;
+        match file.columns {
+            None => Ok(ColumnsTable::default()),
+            Some(v) => v.try_into().map_err(|e: toml::de::Error| {
+                Error::invalid_text(format!("[columns]: {}", e.message()))
+            }),
+        }
+    }
+
+    /// [`ColumnsTable::from_toml_str`] of a file.
+    pub fn from_file(path: &std::path::Path) -> Result<ColumnsTable, Error> {
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::System {
+            context: Message::text(format!("cannot read {}", path.display())),
+            cause,
+        })?;
+        ColumnsTable::from_toml_str(&text).map_err(|e| e.in_context(&path.display().to_string()))
+    }
+}
+
+#[cfg(test)]
+mod columns_table_tests {
+    use super::*;
+
+    #[test]
+    fn a_columns_table_reads_one_channel_or_several_and_refuses_unknown_keys() {
+        let t = ColumnsTable::from_toml_str(
+            "[vehicle]\nwheel_mass = 600.0\n[columns]\ntime = \"t\"\naccel = \"acc\"\n",
+        )
+        .unwrap();
+        assert_eq!(t.time.as_deref(), Some("t"));
+        assert_eq!(t.accel, vec!["acc".to_string()]);
+        let t = ColumnsTable::from_toml_str(
+            "[columns]\naccel = [\"left=acc_l\", \"right=acc_r\"]\ndelimiter = \"semicolon\"\n",
+        )
+        .unwrap();
+        assert_eq!(t.accel.len(), 2);
+        assert_eq!(t.delimiter.as_deref(), Some("semicolon"));
+        assert_eq!(
+            ColumnsTable::from_toml_str("").unwrap(),
+            ColumnsTable::default()
+        );
+        let e = ColumnsTable::from_toml_str("[columns]\nacel = \"a\"\n").unwrap_err();
+        assert!(e.is_input() && e.to_string().contains("acel"), "{e}");
+    }
+}

@@ -146,13 +146,14 @@ fn to_sections(d: &DeriveReport) -> Vec<SpectrumSection> {
 /// Runs `railrough calibrate`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let model = load_model(&args.input.model)?;
+    let columns = args.input.columns()?;
     let options = DeriveOptions {
         speed: args.input.speed,
-        time_column: args.input.columns.time_column.clone(),
-        accel_column: args.input.columns.single_accel_column()?,
-        position_column: args.input.columns.position_column.clone(),
-        speed_column: args.input.columns.speed_column.clone(),
-        delimiter: args.input.columns.delimiter.map(|d| d.name().to_string()),
+        time_column: columns.time_column.clone(),
+        accel_column: columns.single_accel_column()?,
+        position_column: columns.position_column.clone(),
+        speed_column: columns.speed_column.clone(),
+        delimiter: columns.delimiter.map(|d| d.name().to_string()),
         start: args.input.start,
         segment_length: args.segment_length,
         segments: args.segments,

@@ -42,9 +42,10 @@ pub struct ColumnArgs {
     #[arg(long, value_name = "NAME", help_heading = "Recording columns")]
     pub time_column: Option<String>,
 
-    /// Name of the acceleration column (m/s^2) [default: accel_mps2]; LABEL=NAME also
-    /// accepted. One channel per run: a file with a left and a right channel is derived
-    /// once with each.
+    /// Name of the acceleration column (m/s^2) [default: accel_mps2], or LABEL=NAME.
+    /// Repeat it for several channels (--accel-column left=acc_l --accel-column
+    /// right=acc_r): each is analysed as a file holding only that column would be, and
+    /// every section, table row and figure carries its label.
     #[arg(long, value_name = "[LABEL=]NAME", help_heading = "Recording columns")]
     pub accel_column: Vec<String>,
 
@@ -62,6 +63,16 @@ pub struct ColumnArgs {
     /// (0,25) are read as points.
     #[arg(long, value_name = "DELIMITER", value_parser = parse_delimiter, help_heading = "Recording columns")]
     pub delimiter: Option<Delimiter>,
+
+    /// TOML file with a [columns] table (keys time, accel = "NAME" or a list of
+    /// "LABEL=NAME", position, speed, delimiter; a model file may hold it): the same as
+    /// the column options, which win over it.
+    #[arg(
+        long = "columns",
+        value_name = "FILE.TOML",
+        help_heading = "Recording columns"
+    )]
+    pub columns_file: Option<PathBuf>,
 }
 
 fn parse_delimiter(s: &str) -> Result<Delimiter, String> {
@@ -69,11 +80,42 @@ fn parse_delimiter(s: &str) -> Result<Delimiter, String> {
         .ok_or_else(|| format!("'{s}' is not a delimiter: use comma, semicolon, tab or pipe"))
 }
 
-impl ColumnArgs {
-    /// The one acceleration column asked for.
+impl RecordingArgs {
+    /// The column options with a `--columns` table filled in where no option was given.
     ///
     /// # Errors
-    /// More than one `--accel-column`: the analysis commands process one channel per run.
+    /// An unreadable `--columns` file, or a delimiter in it that is not one of the four.
+    pub fn columns(&self) -> anyhow::Result<ColumnArgs> {
+        let mut c = self.columns.clone();
+        let Some(path) = &c.columns_file else {
+            return Ok(c);
+        };
+        let table = railrough::ColumnsTable::from_file(path)
+            .map_err(|e| anyhow::anyhow!("--columns: {}", e.cli_message()))?;
+        c.time_column = c.time_column.or(table.time);
+        c.position_column = c.position_column.or(table.position);
+        c.speed_column = c.speed_column.or(table.speed);
+        if c.accel_column.is_empty() {
+            c.accel_column = table.accel;
+        }
+        if c.delimiter.is_none() {
+            c.delimiter = match &table.delimiter {
+                Some(d) => Some(
+                    parse_delimiter(d)
+                        .map_err(|e| anyhow::anyhow!("--columns {}: {e}", path.display()))?,
+                ),
+                None => None,
+            };
+        }
+        Ok(c)
+    }
+}
+
+impl ColumnArgs {
+    /// The one acceleration column asked for, for the commands that take one channel.
+    ///
+    /// # Errors
+    /// More than one `--accel-column`.
     pub fn single_accel_column(&self) -> anyhow::Result<Option<String>> {
         if self.accel_column.len() > 1 {
             anyhow::bail!(

@@ -6,13 +6,11 @@
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::report::{print_read_summary, write_summary};
 use crate::commands::{
-    events, lib, model::load_model, overlap_fraction, positive_f64, print_json, print_stdout,
-    Context,
+    events, lib, model::load_model, overlap_fraction, positive_f64, print_stdout, Context,
 };
 use anyhow::Context as _;
-use railrough::plot::{self, HeatmapSpec, LineStyle, PlotSpec, Series};
+use railrough::figures;
 use railrough::{DeriveBand, DeriveOptions, DeriveReport, DeriveSection, FaultReport};
-use railrough_spectra::iso3095_2013_limit;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -79,16 +77,23 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
 
-    /// Write the roughness map as CSV: one row per section (start_m and end_m in m,
-    /// speed_mps in m/s), one column per band named L_<wavelength>m, in dB re 1 um.
-    #[arg(long, value_name = "PATH")]
+    /// Write the long band table as CSV: one row per channel x section x band with channel,
+    /// section, start_m and end_m (m), speed_mps (m/s), wavelength_m (m), level_db,
+    /// limit_db (dB re 1 um), exceedance_db (dB), resolved and trustworthy (true/false).
+    #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
 
-    /// Write figures to this directory (created if missing): each section's band spectrum
-    /// against the ISO 3095:2013 limit (dB re 1 um over wavelength in m), and with several
-    /// sections a heat map of band level along the track (position in m); SVG and PNG.
+    /// Write figures to this directory (created if missing): with several sections a heat
+    /// map of band level along the track (position in m) and one of the exceedance of the
+    /// ISO 3095:2013 limit, and each section's band spectrum against the limit (dB re 1 um
+    /// over wavelength in m; by default only up to 12 sections, see --plot-sections); SVG
+    /// and PNG, file names starting with the channel label when there are several.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+
+    /// With --plot, draw every section's spectrum however many sections there are.
+    #[arg(long, requires = "plot")]
+    pub plot_sections: bool,
 
     /// Include each section's narrowband roughness PSD (wavelength in m, density in m^2 per
     /// cycle/m, before any wheel subtraction) in the output; it is large.
@@ -128,13 +133,14 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         None => None,
     };
     let model = load_model(&args.input.model)?;
+    let columns = args.input.columns()?;
     let options = DeriveOptions {
         speed: args.input.speed,
-        time_column: args.input.columns.time_column.clone(),
-        accel_column: args.input.columns.single_accel_column()?,
-        position_column: args.input.columns.position_column.clone(),
-        speed_column: args.input.columns.speed_column.clone(),
-        delimiter: args.input.columns.delimiter.map(|d| d.name().to_string()),
+        time_column: columns.time_column.clone(),
+        accel_column: None,
+        position_column: columns.position_column.clone(),
+        speed_column: columns.speed_column.clone(),
+        delimiter: columns.delimiter.map(|d| d.name().to_string()),
         start: args.input.start,
         segment_length: args.segment_length,
         segments: args.segments,
@@ -145,23 +151,32 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         point_h: args.point_h,
     };
     let mut read = None;
-    let d = railrough::derive_file_with_progress(
+    let mut d = railrough::derive_channels_file(
         &args.input.recording,
         &model,
         &options,
+        &columns.accel_column,
         &mut events(ctx, &mut read),
     )
-    .map_err(lib)?
-    .with_model_path(&args.input.model);
+    .map_err(lib)?;
+    for c in &mut d.channels {
+        c.report = c.report.clone().with_model_path(&args.input.model);
+    }
     print_read_summary(ctx, &args.input.recording, read, "");
-    ctx.progress(format_args!(
-        "derived {} section(s), {} skipped",
-        d.sections.len(),
-        d.skipped.len()
-    ));
+    for c in &d.channels {
+        ctx.progress(format_args!(
+            "derived {} section(s), {} skipped{}",
+            c.report.sections.len(),
+            c.report.skipped.len(),
+            channel_suffix(&d, &c.label)
+        ));
+    }
 
-    if let (Some(path), Some(out)) = (&args.csv, csv_out) {
-        write_map_csv(out, &d)?;
+    if let (Some(path), Some(mut out)) = (&args.csv, csv_out) {
+        out.writer()
+            .write_all(d.band_table_csv().as_bytes())
+            .context("cannot write --csv")?;
+        out.commit()?;
         ctx.progress(format_args!("wrote {}", path.display()));
     }
     if let Some(dir) = &args.plot {
@@ -169,14 +184,41 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             Some(p) => Some(railrough::read_wheel_spectrum(p, &model, &mut |_| {}).map_err(lib)?),
             None => None,
         };
-        let n = write_plots(dir, &d, wheel.as_ref())?;
+        let mut n = 0;
+        for c in &d.channels {
+            let per_section = args.plot_sections
+                || c.report.sections.len() <= figures::DEFAULT_MAX_SECTION_FIGURES;
+            let prefix = if d.is_multi() { c.label.as_str() } else { "" };
+            n += figures::derive_figures(dir, &c.report, wheel.as_ref(), prefix, per_section)
+                .map_err(lib)?;
+        }
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
     if args.json {
-        return print_json(&d);
+        let mut text = d.to_json();
+        text.push('\n');
+        return print_stdout(&text);
     }
-    let text = text_report(&args, &d)?;
+    let mut text = String::new();
+    for c in &d.channels {
+        if d.is_multi() {
+            writeln!(text, "channel {} (column {})", c.label, c.column)?;
+        }
+        text.push_str(&text_report(&args, &c.report)?);
+        if d.is_multi() {
+            text.push('\n');
+        }
+    }
     print_stdout(&text)
+}
+
+/// " (channel LABEL)" when several channels were derived, else nothing.
+pub fn channel_suffix<R>(d: &railrough::Channels<R>, label: &str) -> String {
+    if d.channels.len() > 1 {
+        format!(" (channel {label})")
+    } else {
+        String::new()
+    }
 }
 
 /// Number of bands above the limit, and the largest exceedance with its wavelength.
@@ -190,232 +232,6 @@ fn exceedances(bands: &[DeriveBand]) -> (usize, Option<(f64, f64)>) {
         .filter_map(|b| b.exceedance_db.map(|e| (b.wavelength_m, e)))
         .max_by(|a, b| a.1.total_cmp(&b.1));
     (above, max)
-}
-
-/// Bands present in any section, long to short wavelength.
-fn band_union(sections: &[DeriveSection]) -> Vec<f64> {
-    let mut all: Vec<f64> = Vec::new();
-    for b in sections.iter().flat_map(|s| &s.bands) {
-        if !all.iter().any(|w| same_band(*w, b.wavelength_m)) {
-            all.push(b.wavelength_m);
-        }
-    }
-    all.sort_by(|a, b| b.total_cmp(a));
-    all
-}
-
-/// Nominal wavelengths are stored as printed; two bands are the same within 1e-6 relative.
-fn same_band(a: f64, b: f64) -> bool {
-    (a / b - 1.0).abs() < 1e-6
-}
-
-fn level_of(s: &DeriveSection, w: f64) -> Option<f64> {
-    s.bands
-        .iter()
-        .find(|b| same_band(b.wavelength_m, w))
-        .map(|b| b.level_db)
-}
-
-/// The roughness map: one row per derived section, one column per band (dB re 1 um).
-fn write_map_csv(mut out: railrough::output::OutputFile, d: &DeriveReport) -> anyhow::Result<()> {
-    let bands = band_union(&d.sections);
-    let mut s = String::from("start_m,end_m,speed_mps");
-    for w in &bands {
-        write!(s, ",L_{w}m")?;
-    }
-    s.push('\n');
-    for sec in &d.sections {
-        write!(
-            s,
-            "{:.3},{:.3},{:.3}",
-            sec.start_m, sec.end_m, sec.speed_mps
-        )?;
-        for w in &bands {
-            s.push(',');
-            if let Some(l) = level_of(sec, *w) {
-                write!(s, "{l:.3}")?;
-            }
-        }
-        s.push('\n');
-    }
-    out.writer()
-        .write_all(s.as_bytes())
-        .context("cannot write --csv")?;
-    Ok(out.commit()?)
-}
-
-/// Writes each section's spectrum (SVG and PNG) and, with several sections, the heat maps;
-/// returns the number of files written.
-fn write_plots(
-    dir: &Path,
-    d: &DeriveReport,
-    wheel: Option<&railrough::WheelSpectrum>,
-) -> anyhow::Result<usize> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the --plot directory {}", dir.display()))?;
-    let limit: Vec<(f64, f64)> = iso3095_2013_limit()
-        .iter()
-        .map(|(b, l)| (b.nominal_wavelength_m(), l))
-        .collect();
-    let mut written = 0;
-    for sec in &d.sections {
-        let subtracted = sec.bands.iter().any(|b| b.combined_level_db.is_some());
-        let level: Vec<(f64, f64)> = sec
-            .bands
-            .iter()
-            .map(|b| (b.wavelength_m, b.level_db))
-            .collect();
-        // The derived spectrum is drawn last, on top of the references.
-        let mut series = vec![Series {
-            name: "ISO 3095:2013 limit".into(),
-            points: limit.clone(),
-            style: LineStyle::Dashed,
-            colour: 6,
-        }];
-        if let (true, Some(spec)) = (subtracted, wheel) {
-            series.push(Series {
-                name: "combined (before subtraction)".into(),
-                points: sec
-                    .bands
-                    .iter()
-                    .filter_map(|b| b.combined_level_db.map(|l| (b.wavelength_m, l)))
-                    .collect(),
-                style: LineStyle::Dashed,
-                colour: 1,
-            });
-            series.push(Series {
-                name: "stored wheel spectrum".into(),
-                points: spec
-                    .bands
-                    .iter()
-                    .map(|b| (b.wavelength_m, b.level_db))
-                    .collect(),
-                style: LineStyle::Dashed,
-                colour: 2,
-            });
-        }
-        series.push(Series {
-            name: if subtracted {
-                "rail roughness (wheel subtracted)".into()
-            } else {
-                "derived rail roughness".into()
-            },
-            points: level.clone(),
-            style: LineStyle::Solid,
-            colour: 0,
-        });
-        series.push(Series {
-            name: String::new(),
-            points: level,
-            style: LineStyle::Markers,
-            colour: 0,
-        });
-        let spec = PlotSpec {
-            title: format!(
-                "Section {}: {:.1}-{:.1} m, {:.1} m/s",
-                sec.index, sec.start_m, sec.end_m, sec.speed_mps
-            ),
-            x_label: "Wavelength (m)".into(),
-            y_label: "Roughness level (dB re 1 \u{b5}m)".into(),
-            log_x: true,
-            series,
-            markers: Vec::new(),
-        };
-        for ext in ["svg", "png"] {
-            let path = dir.join(format!("section-{:03}.{ext}", sec.index));
-            plot::wavelength_plot(&path, &spec)?;
-            written += 1;
-        }
-    }
-    if d.sections.len() >= 2 {
-        for (stem, value_label, title, exceed) in [
-            (
-                "map",
-                "Roughness level (dB re 1 \u{b5}m)",
-                "Rail roughness along the track",
-                false,
-            ),
-            (
-                "map-exceedance",
-                "Level above ISO 3095:2013 limit (dB)",
-                "Exceedance of the ISO 3095:2013 limit along the track",
-                true,
-            ),
-        ] {
-            let spec = heatmap_spec(d, value_label, title, exceed);
-            if spec.values.iter().flatten().all(|v| !v.is_finite()) {
-                continue;
-            }
-            for ext in ["svg", "png"] {
-                plot::heatmap(&dir.join(format!("{stem}.{ext}")), &spec)?;
-                written += 1;
-            }
-        }
-    }
-    Ok(written)
-}
-
-/// Columns along the track (derived sections; skipped stretches and gaps as missing cells),
-/// rows of bands with the shortest wavelength at the bottom.
-fn heatmap_spec(d: &DeriveReport, value_label: &str, title: &str, exceedance: bool) -> HeatmapSpec {
-    let mut cols: Vec<(f64, f64, Option<&DeriveSection>)> = d
-        .sections
-        .iter()
-        .map(|s| (s.start_m, s.end_m, Some(s)))
-        .chain(d.skipped.iter().map(|s| (s.start_m, s.end_m, None)))
-        .filter(|c| c.1 > c.0)
-        .collect();
-    cols.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut edges = vec![cols[0].0];
-    let mut cells: Vec<Option<&DeriveSection>> = Vec::new();
-    for (a, b, s) in cols {
-        let last = *edges.last().unwrap_or(&a);
-        // Sections tile the track; a start beyond the last end (1 mm slack for rounding) is
-        // a hole, drawn as a missing column.
-        if a > last + 1e-3 {
-            edges.push(a);
-            cells.push(None);
-        }
-        if b > *edges.last().unwrap_or(&a) {
-            edges.push(b);
-            cells.push(s);
-        }
-    }
-    let bands = band_union(&d.sections);
-    let rows: Vec<f64> = bands.iter().rev().copied().collect();
-    let values = rows
-        .iter()
-        .map(|w| {
-            cells
-                .iter()
-                .map(|c| {
-                    c.and_then(|s| {
-                        s.bands
-                            .iter()
-                            .find(|b| same_band(b.wavelength_m, *w))
-                            .and_then(|b| {
-                                if exceedance {
-                                    b.exceedance_db
-                                } else {
-                                    Some(b.level_db)
-                                }
-                            })
-                    })
-                    .unwrap_or(f64::NAN)
-                })
-                .collect()
-        })
-        .collect();
-    HeatmapSpec {
-        title: title.into(),
-        x_label: "Position (m)".into(),
-        y_label: "Band wavelength (m)".into(),
-        value_label: value_label.into(),
-        x_edges: edges,
-        y_labels: rows.iter().map(|w| format!("{w}")).collect(),
-        values,
-        range: None,
-    }
 }
 
 fn fmt_opt(v: Option<f64>, width: usize, signed: bool) -> String {
@@ -555,9 +371,7 @@ fn text_report(args: &Args, d: &DeriveReport) -> anyhow::Result<String> {
                 writeln!(s, "  {w:>14.6}  {p:>22.6e}")?;
             }
         }
-        let line = section_summary(sec, wheel);
-        writeln!(s, "  {line}")?;
-        summary.push(line);
+        summary.push(section_summary(sec, wheel));
     }
     write_summary(
         &mut s,

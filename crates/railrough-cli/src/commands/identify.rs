@@ -2,16 +2,15 @@
 //! the P2 resonance in the axle-box acceleration spectrum (paper Section 4).
 
 use crate::commands::common_args::RecordingArgs;
+use crate::commands::derive::channel_suffix;
 use crate::commands::report::print_read_summary;
 use crate::commands::{
-    events, lib, model::load_model, overlap_fraction, positive_f64, print_json, print_stdout,
-    Context,
+    events, lib, model::load_model, overlap_fraction, positive_f64, print_stdout, Context,
 };
 use anyhow::Context as _;
-use railrough::plot::{self, LineStyle, Marker, PlotSpec, Series};
-use railrough::{BandTerm, IdentifiedSection, IdentifyOptions, IdentifyReport, Model};
+use railrough::figures;
+use railrough::{BandTerm, IdentifiedSection, IdentifyOptions, IdentifyReport};
 use railrough_fit::MAX_ROUGHNESS_ORDER;
-use std::f64::consts::TAU;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -97,12 +96,24 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
 
+    /// Write the identification table as CSV: one row per channel x section with channel,
+    /// section, start_m and end_m (m), speed_mps (m/s), the identified values (the model
+    /// keys, SI units), their standard errors, fitted_p2_hz and detected_peak_hz (Hz),
+    /// residual_rms_db (dB), converged and trustworthy (true/false).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+
     /// Write per section the ABA spectrum (dB re 1 (m/s^2)^2/Hz over frequency in Hz, log
     /// axis) with the fitted and the starting transfer function scaled by the fitted
     /// roughness, and the fit window marked (the paper's Fig. 2(a)), to this directory
-    /// (created if missing); SVG and PNG.
+    /// (created if missing); SVG and PNG, the first 12 sections unless --plot-sections;
+    /// file names start with the channel label when there are several.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+
+    /// With --plot, draw every section's figure however many sections there are.
+    #[arg(long, requires = "plot")]
+    pub plot_sections: bool,
 }
 
 /// clap value parser: the band term by name.
@@ -119,14 +130,30 @@ fn band_term(s: &str) -> Result<BandTerm, String> {
 
 /// Runs `railrough identify`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
+    let inputs = [
+        ("the recording", args.input.recording.as_path()),
+        ("--model", args.input.model.as_path()),
+    ];
+    let outputs: Vec<(&str, &Path)> = args
+        .csv
+        .as_deref()
+        .map(|p| ("--csv", p))
+        .into_iter()
+        .collect();
+    railrough::output::refuse_clashes(&inputs, &outputs)?;
+    let csv_out = match &args.csv {
+        Some(p) => Some(railrough::output::OutputFile::create(p, "--csv")?),
+        None => None,
+    };
     let model = load_model(&args.input.model)?;
+    let columns = args.input.columns()?;
     let options = IdentifyOptions {
         speed: args.input.speed,
-        time_column: args.input.columns.time_column.clone(),
-        accel_column: args.input.columns.single_accel_column()?,
-        position_column: args.input.columns.position_column.clone(),
-        speed_column: args.input.columns.speed_column.clone(),
-        delimiter: args.input.columns.delimiter.map(|d| d.name().to_string()),
+        time_column: columns.time_column.clone(),
+        accel_column: None,
+        position_column: columns.position_column.clone(),
+        speed_column: columns.speed_column.clone(),
+        delimiter: columns.delimiter.map(|d| d.name().to_string()),
         start: args.input.start,
         segment_length: args.segment_length,
         segments: args.segments,
@@ -137,30 +164,58 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         fmax: args.fmax,
     };
     let mut read = None;
-    let (report, sections) = railrough::identify_file_with_progress(
+    let (mut d, identified) = railrough::identify_channels_file(
         &args.input.recording,
         &model,
         &options,
+        &columns.accel_column,
         &mut events(ctx, &mut read),
     )
     .map_err(lib)?;
-    let report = report.with_model_path(&args.input.model);
+    for c in &mut d.channels {
+        c.report = c.report.clone().with_model_path(&args.input.model);
+    }
     print_read_summary(ctx, &args.input.recording, read, "");
-    let untrusted = report.sections.iter().filter(|s| !s.trustworthy).count();
-    ctx.progress(format_args!(
-        "identified {} section(s) ({untrusted} not trustworthy), {} skipped",
-        report.sections.len(),
-        report.skipped.len()
-    ));
-
+    for c in &d.channels {
+        let untrusted = c.report.sections.iter().filter(|s| !s.trustworthy).count();
+        ctx.progress(format_args!(
+            "identified {} section(s) ({untrusted} not trustworthy), {} skipped{}",
+            c.report.sections.len(),
+            c.report.skipped.len(),
+            channel_suffix(&d, &c.label)
+        ));
+    }
+    if let (Some(path), Some(mut out)) = (&args.csv, csv_out) {
+        out.writer()
+            .write_all(d.section_table_csv().as_bytes())
+            .context("cannot write --csv")?;
+        out.commit()?;
+        ctx.progress(format_args!("wrote {}", path.display()));
+    }
     if let Some(dir) = &args.plot {
-        let n = write_plots(dir, &sections, &model)?;
+        let mut n = 0;
+        for (c, sections) in d.channels.iter().zip(&identified) {
+            let prefix = if d.is_multi() { c.label.as_str() } else { "" };
+            n += figures::identify_figures(dir, sections, &model, prefix, args.plot_sections)
+                .map_err(lib)?;
+        }
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
     if args.json {
-        return print_json(&report);
+        let mut text = d.to_json();
+        text.push('\n');
+        return print_stdout(&text);
     }
-    let text = text_report(&args, &sections, &report)?;
+    let mut text = String::new();
+    for (c, sections) in d.channels.iter().zip(&identified) {
+        if d.is_multi() {
+            writeln!(text, "channel {} (column {})", c.label, c.column)?;
+        }
+        text.push_str(&text_report(&args, sections, &c.report)?);
+        if d.is_multi() {
+            text.push('\n');
+        }
+    }
     print_stdout(&text)
 }
 
@@ -280,140 +335,4 @@ fn text_report(
         }
     }
     Ok(s)
-}
-
-fn db(x: f64) -> f64 {
-    10.0 * x.log10()
-}
-
-/// Writes one spectrum figure per section, SVG and PNG; returns the number of files.
-fn write_plots(dir: &Path, sections: &[IdentifiedSection], model: &Model) -> anyhow::Result<usize> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the figure directory {}", dir.display()))?;
-    let mut n = 0;
-    for sec in sections {
-        let spec = section_plot(sec, model);
-        for ext in ["svg", "png"] {
-            let path = dir.join(format!("identify-section-{:03}.{ext}", sec.index));
-            plot::line_plot(&path, &spec)?;
-            n += 1;
-        }
-    }
-    Ok(n)
-}
-
-/// The paper's Fig. 2(a) for one section: the measured ABA spectrum, and |H|^2 of the
-/// fitted and of the starting model times the fitted roughness (so both overlay the data
-/// where the roughness model holds), from half the window's lower edge to 1.5 times its
-/// upper edge.
-fn section_plot(sec: &IdentifiedSection, model: &Model) -> PlotSpec {
-    let f = &sec.fit;
-    let (lo, hi) = (0.5 * f.fit_window_hz.0, 1.5 * f.fit_window_hz.1);
-    let data: Vec<(f64, f64)> = sec
-        .aba
-        .freq_hz
-        .iter()
-        .zip(&sec.aba.psd)
-        .filter(|(&hz, &p)| hz >= lo && hz <= hi && p > 0.0)
-        .map(|(&hz, &p)| (hz, db(p)))
-        .collect();
-    // 200 points per decade draw the resonance smoothly.
-    let points = ((hi / lo).log10() * 200.0).ceil().max(2.0) as usize;
-    let grid: Vec<f64> = (0..=points)
-        .map(|i| lo * (hi / lo).powf(i as f64 / points as f64))
-        .collect();
-    let fitted = f.fitted_model(model);
-    let curve = |m: &Model| -> Vec<(f64, f64)> {
-        grid.iter()
-            .map(|&hz| {
-                let h2 = m.transfer_function(TAU * hz).norm_sqr();
-                (hz, db(h2 * f.roughness_psd_per_hz(hz)))
-            })
-            .collect()
-    };
-    let mut series = vec![
-        Series {
-            name: format!(
-                "measured ABA ({} x {:.0} m Welch, {:.1} m/s)",
-                sec.segments_used,
-                segment_length(sec),
-                sec.speed_mps
-            ),
-            points: data,
-            style: LineStyle::Solid,
-            colour: 5,
-        },
-        Series {
-            name: format!(
-                "fitted: k'f = {:.1} MN/m², c'f = {:.1} kN s/m²",
-                f.foundation_stiffness / 1e6,
-                f.foundation_damping / 1e3
-            ),
-            points: curve(&fitted),
-            style: LineStyle::Solid,
-            colour: 1,
-        },
-        Series {
-            name: format!(
-                "start: k'f = {:.1} MN/m², c'f = {:.1} kN s/m²",
-                f.start_foundation_stiffness / 1e6,
-                f.start_foundation_damping / 1e3
-            ),
-            points: curve(model),
-            style: LineStyle::Dashed,
-            colour: 6,
-        },
-    ];
-    if let Some(p) = f.detected_peak_hz {
-        let near = sec
-            .aba
-            .freq_hz
-            .iter()
-            .zip(&sec.aba.psd)
-            .min_by(|a, b| (a.0 - p).abs().total_cmp(&(b.0 - p).abs()))
-            .map(|(_, &v)| db(v));
-        if let Some(v) = near {
-            series.push(Series {
-                name: format!("detected peak {p:.1} Hz"),
-                points: vec![(p, v)],
-                style: LineStyle::Markers,
-                colour: 2,
-            });
-        }
-    }
-    PlotSpec {
-        title: format!(
-            "Section {} ({:.1}-{:.1} m): ABA spectrum and fitted |H|²{}",
-            sec.index,
-            sec.start_m,
-            sec.end_m,
-            if f.trustworthy {
-                ""
-            } else {
-                " (not trustworthy)"
-            }
-        ),
-        x_label: "frequency (Hz)".into(),
-        y_label: "ABA PSD (dB re 1 (m/s²)²/Hz)".into(),
-        log_x: true,
-        series,
-        markers: vec![
-            Marker {
-                x: f.fit_window_hz.0,
-                label: format!("fit window {:.1} Hz", f.fit_window_hz.0),
-            },
-            Marker {
-                x: f.fit_window_hz.1,
-                label: format!("{:.1} Hz", f.fit_window_hz.1),
-            },
-        ],
-    }
-}
-
-/// Segment length of the section's spectrum, m: the speed over the line spacing.
-fn segment_length(sec: &IdentifiedSection) -> f64 {
-    match sec.aba.freq_hz.as_slice() {
-        [a, b, ..] => sec.aba.speed_mps / (b - a),
-        _ => f64::NAN,
-    }
 }

@@ -45,14 +45,15 @@ pub struct Args {
     #[arg(long, value_name = "DIR|PATH")]
     pub plot: Option<PathBuf>,
 
-    /// Lowest frequency of the |H| table and plot, Hz.
-    #[arg(long, value_name = "HZ", default_value = "5", value_parser = positive_f64,
-          allow_negative_numbers = true)]
+    /// Lowest frequency of the |H| table and plot, Hz (--fmin elsewhere is a fit window,
+    /// so the table's range has its own name; --fmin is still read here).
+    #[arg(long = "from-hz", alias = "fmin", value_name = "HZ", default_value = "5",
+          value_parser = positive_f64, allow_negative_numbers = true)]
     pub fmin: f64,
 
-    /// Highest frequency of the |H| table and plot, Hz.
-    #[arg(long, value_name = "HZ", default_value = "5000", value_parser = positive_f64,
-          allow_negative_numbers = true)]
+    /// Highest frequency of the |H| table and plot, Hz (old spelling --fmax still read).
+    #[arg(long = "to-hz", alias = "fmax", value_name = "HZ", default_value = "5000",
+          value_parser = positive_f64, allow_negative_numbers = true)]
     pub fmax: f64,
 
     /// Number of log-spaced frequencies in the |H| table (a count, at least 2).
@@ -205,14 +206,14 @@ fn track_report(model: &Model, fmin: f64, fmax: f64) -> anyhow::Result<Option<Tr
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     if args.fmin >= args.fmax {
         bail!(
-            "--fmin {} Hz must be below --fmax {} Hz",
+            "--from-hz {} Hz must be below --to-hz {} Hz",
             args.fmin,
             args.fmax
         );
     }
     if args.fmax.log10() - args.fmin.log10() > railrough_dynamics::p2::MAX_SCAN_DECADES {
         bail!(
-            "--fmin {} Hz to --fmax {} Hz spans more than {} decades",
+            "--from-hz {} Hz to --to-hz {} Hz spans more than {} decades",
             args.fmin,
             args.fmax,
             railrough_dynamics::p2::MAX_SCAN_DECADES

@@ -2,16 +2,12 @@
 //! whole wheel revolutions (paper Section 5), for consecutive sections of track.
 
 use crate::commands::common_args::RecordingArgs;
+use crate::commands::derive::channel_suffix;
 use crate::commands::report::{print_read_summary, write_summary};
-use crate::commands::{
-    events, lib, model::load_model, positive_f64, print_json, print_stdout, Context,
-};
+use crate::commands::{events, lib, model::load_model, positive_f64, print_stdout, Context};
 use anyhow::Context as _;
-use railrough::plot::{self, LineStyle, PlotSpec, Series};
-use railrough::{
-    ComponentBands, SeparateOptions, SeparateReport, SeparatedNarrowband, WheelOutReport,
-};
-use railrough_spectra::{iso3095_2013_limit, Band};
+use railrough::figures;
+use railrough::{SeparateOptions, SeparateReport, WheelOutReport};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -106,9 +102,22 @@ pub struct Args {
     /// Write figures to this directory (created if missing): per section the wheel, rail,
     /// combined and PSD-subtraction rail band spectra against the ISO 3095:2013 limit (dB re
     /// 1 um over wavelength in m), and their narrowband PSDs (dB re 1 um^2/(cycle/m) over
-    /// wavelength in m, both axes logarithmic); SVG and PNG.
+    /// wavelength in m, both axes logarithmic); SVG and PNG, the first 12 sections unless
+    /// --plot-sections; file names start with the channel label when there are several.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+
+    /// With --plot, draw every section's figures however many sections there are.
+    #[arg(long, requires = "plot")]
+    pub plot_sections: bool,
+
+    /// Write the long band table as CSV: one row per channel x section x component (rail,
+    /// wheel, combined) x band with channel, section, start_m and end_m (m), speed_mps
+    /// (m/s), component, wavelength_m (m), level_db, limit_db (dB re 1 um), exceedance_db
+    /// (dB), resolved and trustworthy (false where the comb diagnostic flags the band or
+    /// the level is a floor).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
 }
 
 /// clap value parser: a search half-width in percent, in (0, 5].
@@ -137,6 +146,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         .as_deref()
         .map(|p| ("--wheel-out", p))
         .into_iter()
+        .chain(args.csv.as_deref().map(|p| ("--csv", p)))
         .collect();
     railrough::output::refuse_clashes(&inputs, &outputs)?;
     // Created now, so that an unwritable --wheel-out fails before the separation.
@@ -144,14 +154,19 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         Some(p) => Some(railrough::output::OutputFile::create(p, "--wheel-out")?),
         None => None,
     };
+    let csv_out = match &args.csv {
+        Some(p) => Some(railrough::output::OutputFile::create(p, "--csv")?),
+        None => None,
+    };
     let model = load_model(&args.input.model)?;
+    let columns = args.input.columns()?;
     let options = SeparateOptions {
         speed: args.input.speed,
-        time_column: args.input.columns.time_column.clone(),
-        accel_column: args.input.columns.single_accel_column()?,
-        position_column: args.input.columns.position_column.clone(),
-        speed_column: args.input.columns.speed_column.clone(),
-        delimiter: args.input.columns.delimiter.map(|d| d.name().to_string()),
+        time_column: columns.time_column.clone(),
+        accel_column: None,
+        position_column: columns.position_column.clone(),
+        speed_column: columns.speed_column.clone(),
+        delimiter: columns.delimiter.map(|d| d.name().to_string()),
         start: args.input.start,
         revolutions: args.revolutions,
         wheel_diameter: args.wheel_diameter,
@@ -163,15 +178,22 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         // The narrowband PSDs are kept only when reported or plotted.
         narrowband: args.narrowband || args.plot.is_some(),
     };
+    if args.wheel_out.is_some() && columns.accel_column.len() > 1 {
+        anyhow::bail!(
+            "--wheel-out stores one wheel: give one --accel-column (the channel of that wheel's \
+             axle box)"
+        );
+    }
     let mut read = None;
-    let mut d = railrough::separate_file_with_progress(
+    let mut d = railrough::separate_channels_file(
         &args.input.recording,
         &model,
         &options,
+        &columns.accel_column,
         &mut events(ctx, &mut read),
     )
     .map_err(lib)?;
-    let st = &d.settings;
+    let st = &d.channels[0].report.settings;
     print_read_summary(
         ctx,
         &args.input.recording,
@@ -181,14 +203,18 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             st.revolutions, st.nominal_circumference_m
         ),
     );
-    ctx.progress(format_args!(
-        "separated {} section(s), {} skipped",
-        d.sections.len(),
-        d.skipped.len()
-    ));
+    for c in &d.channels {
+        ctx.progress(format_args!(
+            "separated {} section(s), {} skipped{}",
+            c.report.sections.len(),
+            c.report.skipped.len(),
+            channel_suffix(&d, &c.label)
+        ));
+    }
 
     if let (Some(path), Some(mut file)) = (&args.wheel_out, wheel_file) {
-        let w = d
+        let r = &mut d.channels[0].report;
+        let w = r
             .wheel_spectrum()
             .ok_or_else(|| anyhow::anyhow!("no separated section to store"))?;
         let mut text = serde_json::to_string_pretty(&w)?;
@@ -200,175 +226,54 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ctx.progress(format_args!(
             "wrote the wheel spectrum ({} bands, {} section(s)) to {}",
             w.bands.len(),
-            d.sections.len(),
+            r.sections.len(),
             path.display()
         ));
-        d.wheel_out = Some(WheelOutReport {
+        r.wheel_out = Some(WheelOutReport {
             path: path.display().to_string(),
-            sections_averaged: d.sections.len(),
+            sections_averaged: r.sections.len(),
             bands: w.bands.len(),
         });
     }
-
+    if let (Some(path), Some(mut out)) = (&args.csv, csv_out) {
+        out.writer()
+            .write_all(d.band_table_csv().as_bytes())
+            .context("cannot write --csv")?;
+        out.commit()?;
+        ctx.progress(format_args!("wrote {}", path.display()));
+    }
     if let Some(dir) = &args.plot {
-        let n = write_plots(dir, &d)?;
+        let mut n = 0;
+        for c in &d.channels {
+            let prefix = if d.is_multi() { c.label.as_str() } else { "" };
+            n += figures::separate_figures(dir, &c.report, prefix, args.plot_sections)
+                .map_err(lib)?;
+        }
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
     if !args.narrowband {
-        for s in &mut d.sections {
-            s.narrowband = None;
+        for c in &mut d.channels {
+            for s in &mut c.report.sections {
+                s.narrowband = None;
+            }
         }
     }
     if args.json {
-        return print_json(&d);
+        let mut text = d.to_json();
+        text.push('\n');
+        return print_stdout(&text);
     }
-    let text = text_report(&args, &d)?;
+    let mut text = String::new();
+    for c in &d.channels {
+        if d.is_multi() {
+            writeln!(text, "channel {} (column {})", c.label, c.column)?;
+        }
+        text.push_str(&text_report(&args, &c.report)?);
+        if d.is_multi() {
+            text.push('\n');
+        }
+    }
     print_stdout(&text)
-}
-
-fn band_points(c: &ComponentBands) -> Vec<(f64, f64)> {
-    c.bands
-        .iter()
-        .map(|b| (b.wavelength_m, b.level_db))
-        .collect()
-}
-
-/// Narrowband PSD as a level, dB re 1 um^2/(cycle/m), over wavelength, within the
-/// wavelength range `(shortest, longest)` m (zeros are left out).
-fn psd_points(wavelength_m: &[f64], psd: &[f64], range: (f64, f64)) -> Vec<(f64, f64)> {
-    wavelength_m
-        .iter()
-        .zip(psd)
-        .filter(|(w, p)| **p > 0.0 && (range.0..=range.1).contains(*w))
-        .map(|(w, p)| (*w, 10.0 * (p / 1e-12).log10()))
-        .collect()
-}
-
-/// The wavelengths the reported bands cover, m: from the shortest band's short edge to the
-/// longest band's long edge (beyond them the narrowband PSD holds nothing that is reported,
-/// and above the shortest band only the roll-off of the data).
-fn band_range(c: &ComponentBands) -> (f64, f64) {
-    let edge = |b: Option<&railrough_derive::BandLevel>, long: bool| {
-        b.and_then(|b| Band::from_nominal_wavelength(b.wavelength_m))
-            .map(|b| {
-                if long {
-                    b.long_edge_wavelength_m()
-                } else {
-                    b.short_edge_wavelength_m()
-                }
-            })
-    };
-    (
-        edge(c.bands.last(), false).unwrap_or(0.0),
-        edge(c.bands.first(), true).unwrap_or(f64::INFINITY),
-    )
-}
-
-fn write_plots(dir: &Path, d: &SeparateReport) -> anyhow::Result<usize> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create the --plot directory {}", dir.display()))?;
-    let limit: Vec<(f64, f64)> = iso3095_2013_limit()
-        .iter()
-        .map(|(b, l)| (b.nominal_wavelength_m(), l))
-        .collect();
-    let mut written = 0;
-    for sec in &d.sections {
-        let title = format!(
-            "Section {}: {:.1}-{:.1} m, {:.1} m/s, {} revolutions of {:.4} m",
-            sec.index,
-            sec.start_m,
-            sec.end_m,
-            sec.speed_mps,
-            sec.revolutions,
-            sec.circumference.used_m
-        );
-        let mut series = vec![Series {
-            name: "ISO 3095:2013 limit".into(),
-            points: limit.clone(),
-            style: LineStyle::Dashed,
-            colour: 6,
-        }];
-        for (name, c, colour) in [
-            ("derived wheel", &sec.wheel, 1),
-            ("derived combined", &sec.combined, 3),
-            ("derived rail (time domain sub.)", &sec.rail, 0),
-        ] {
-            series.push(Series {
-                name: name.into(),
-                points: band_points(c),
-                style: LineStyle::Solid,
-                colour,
-            });
-            series.push(Series {
-                name: String::new(),
-                points: band_points(c),
-                style: LineStyle::Markers,
-                colour,
-            });
-        }
-        series.push(Series {
-            name: "derived rail (PSD subtraction)".into(),
-            points: band_points(&sec.rail_psd_subtraction),
-            style: LineStyle::Dashed,
-            colour: 2,
-        });
-        let bands = PlotSpec {
-            title: title.clone(),
-            x_label: "Wavelength (m)".into(),
-            y_label: "Roughness level (dB re 1 \u{b5}m)".into(),
-            log_x: true,
-            series,
-            markers: Vec::new(),
-        };
-        let empty = SeparatedNarrowband::default();
-        let nb = sec.narrowband.as_ref().unwrap_or(&empty);
-        let range = band_range(&sec.rail);
-        let narrow = PlotSpec {
-            title,
-            x_label: "Wavelength (m)".into(),
-            y_label: "Roughness PSD (dB re 1 \u{b5}m\u{b2}/(cycle/m))".into(),
-            log_x: true,
-            series: vec![
-                Series {
-                    name: "derived combined".into(),
-                    points: psd_points(&nb.wavelength_m, &nb.combined, range),
-                    style: LineStyle::Solid,
-                    colour: 3,
-                },
-                Series {
-                    name: "derived wheel".into(),
-                    points: psd_points(&nb.wavelength_m, &nb.wheel, range),
-                    style: LineStyle::Solid,
-                    colour: 1,
-                },
-                Series {
-                    name: "derived rail (time domain sub.)".into(),
-                    points: psd_points(&nb.wavelength_m, &nb.rail, range),
-                    style: LineStyle::Solid,
-                    colour: 0,
-                },
-                Series {
-                    name: "derived rail (PSD subtraction)".into(),
-                    points: psd_points(&nb.wavelength_m, &nb.rail_psd_subtraction, range),
-                    style: LineStyle::Dashed,
-                    colour: 2,
-                },
-            ],
-            markers: Vec::new(),
-        };
-        for ext in ["svg", "png"] {
-            plot::wavelength_plot(
-                &dir.join(format!("separate-{:03}.{ext}", sec.index)),
-                &bands,
-            )?;
-            plot::wavelength_plot(
-                &dir.join(format!("separate-{:03}-narrowband.{ext}", sec.index)),
-                &narrow,
-            )?;
-            written += 2;
-        }
-    }
-    Ok(written)
 }
 
 fn fmt_opt(v: Option<f64>, width: usize) -> String {
@@ -504,7 +409,6 @@ fn text_report(args: &Args, d: &SeparateReport) -> anyhow::Result<String> {
             sec.rail.bands.len(),
             flagged.len()
         );
-        writeln!(s, "  {line}")?;
         summary.push(line);
     }
     write_summary(
