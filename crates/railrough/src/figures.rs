@@ -137,7 +137,7 @@ pub fn derive_figures(
             ),
             (
                 "map-exceedance",
-                "Level above ISO 3095:2013 limit (dB)",
+                "Level - ISO 3095:2013 limit (dB, clipped at \u{b1}10)",
                 "Exceedance of the ISO 3095:2013 limit along the track",
                 true,
             ),
@@ -183,29 +183,39 @@ fn heatmap_spec(d: &DeriveReport, value_label: &str, title: &str, exceedance: bo
     }
     let bands = derive_band_union(&d.sections);
     let rows: Vec<f64> = bands.iter().rev().copied().collect();
-    let values = rows
+    // Each cell: its value, or why it has none (an index into `kinds` below).
+    let cell = |c: &Option<&DeriveSection>, w: f64| -> Result<f64, usize> {
+        let s = c.ok_or(SKIPPED)?;
+        let b = s
+            .bands
+            .iter()
+            .find(|b| same_band(b.wavelength_m, w))
+            .ok_or(NOT_RESOLVED)?;
+        if exceedance {
+            b.exceedance_db.ok_or(NO_LIMIT)
+        } else {
+            Ok(b.level_db)
+        }
+    };
+    let grid: Vec<Vec<Result<f64, usize>>> = rows
         .iter()
-        .map(|w| {
-            cells
-                .iter()
-                .map(|c| {
-                    c.and_then(|s| {
-                        s.bands
-                            .iter()
-                            .find(|b| same_band(b.wavelength_m, *w))
-                            .and_then(|b| {
-                                if exceedance {
-                                    b.exceedance_db
-                                } else {
-                                    Some(b.level_db)
-                                }
-                            })
-                    })
-                    .unwrap_or(f64::NAN)
-                })
-                .collect()
-        })
+        .map(|w| cells.iter().map(|c| cell(c, *w)).collect())
         .collect();
+    let values = grid
+        .iter()
+        .map(|r| r.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+        .collect();
+    let missing_kind = grid
+        .iter()
+        .map(|r| r.iter().map(|v| v.err().unwrap_or(0)).collect())
+        .collect();
+    let mut kinds = vec![
+        ("not resolved".to_string(), 175),
+        ("skipped section".to_string(), 95),
+    ];
+    if exceedance {
+        kinds.push(("no limit".to_string(), 135));
+    }
     HeatmapSpec {
         title: title.into(),
         x_label: "Position (m)".into(),
@@ -214,9 +224,22 @@ fn heatmap_spec(d: &DeriveReport, value_label: &str, title: &str, exceedance: bo
         x_edges: edges,
         y_labels: rows.iter().map(|w| format!("{w}")).collect(),
         values,
-        range: None,
+        // The limit is the point of the exceedance map: 0 dB is white, +-10 dB the ends.
+        range: exceedance.then_some((-EXCEEDANCE_CLIP_DB, EXCEEDANCE_CLIP_DB)),
+        diverging: exceedance,
+        missing_kind,
+        missing_kinds: kinds,
     }
 }
+
+/// Why a map cell has no value (indices into the legend of missing cells).
+const NOT_RESOLVED: usize = 0;
+const SKIPPED: usize = 1;
+const NO_LIMIT: usize = 2;
+
+/// The exceedance map's colour scale runs from -10 to +10 dB; beyond, cells take the end
+/// colours.
+pub const EXCEEDANCE_CLIP_DB: f64 = 10.0;
 
 fn db(x: f64) -> f64 {
     10.0 * x.log10()

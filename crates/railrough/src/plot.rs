@@ -99,10 +99,21 @@ pub struct HeatmapSpec {
     pub x_edges: Vec<f64>,
     /// Row labels, bottom row first.
     pub y_labels: Vec<String>,
-    /// values[row][column]; NaN marks a missing cell (drawn light grey).
+    /// values[row][column]; NaN marks a missing cell (drawn in the grey of its kind).
     pub values: Vec<Vec<f64>>,
-    /// Colour range (low, high) in value units; `None` uses the finite minimum and maximum.
+    /// Colour range (low, high) in value units; `None` uses the finite minimum and maximum
+    /// (with `diverging`, the largest magnitude on both sides of 0).
     pub range: Option<(f64, f64)>,
+    /// A diverging colour scale centred on 0 (blue below, white at 0, red above), for
+    /// values that are differences from a limit; otherwise viridis.
+    pub diverging: bool,
+    /// Why a missing cell is missing: `missing_kind[row][column]` indexes
+    /// `missing_kinds` (read only where the value is NaN; empty: every missing cell is of
+    /// the first kind).
+    pub missing_kind: Vec<Vec<usize>>,
+    /// Legend of the missing cells: (label, grey level 0-255) per kind, drawn below the
+    /// colour bar, outside the plot area; empty: one unlabelled light grey.
+    pub missing_kinds: Vec<(String, u8)>,
 }
 
 /// Output format chosen from the file name.
@@ -215,7 +226,10 @@ pub fn heatmap(path: &Path, spec: &HeatmapSpec) -> Result<(), Error> {
             if !lo.is_finite() {
                 bail!("heatmap has no finite value to draw");
             }
-            if hi > lo {
+            if spec.diverging {
+                let m = lo.abs().max(hi.abs()).max(1.0);
+                (-m, m)
+            } else if hi > lo {
                 (lo, hi)
             } else {
                 (lo - 1.0, hi + 1.0)
@@ -223,7 +237,11 @@ pub fn heatmap(path: &Path, spec: &HeatmapSpec) -> Result<(), Error> {
         }
     };
     if !(range.0.is_finite() && range.1.is_finite() && range.1 > range.0) {
-        bail!("heatmap colour range {range:?} must be finite and increasing");
+        bail!(
+            "heatmap colour range {} to {} must be finite and increasing",
+            range.0,
+            range.1
+        );
     }
     render(
         path,
@@ -499,15 +517,37 @@ fn draw_heatmap<DB: DrawingBackend>(
             .map_err(err)?;
     }
 
-    let missing = RGBColor(225, 225, 225);
+    let greys: Vec<RGBColor> = if spec.missing_kinds.is_empty() {
+        vec![RGBColor(225, 225, 225)]
+    } else {
+        spec.missing_kinds
+            .iter()
+            .map(|(_, g)| RGBColor(*g, *g, *g))
+            .collect()
+    };
+    let kind = |ix: usize, iy: usize| {
+        spec.missing_kind
+            .get(iy)
+            .and_then(|r| r.get(ix))
+            .copied()
+            .unwrap_or(0)
+            .min(greys.len() - 1)
+    };
+    let fill = |v: f64| {
+        if spec.diverging {
+            diverging_colour(v, range)
+        } else {
+            level_colour(v, range)
+        }
+    };
     let cells = (0..ny).flat_map(|iy| (0..nx).map(move |ix| (ix, iy)));
     chart
         .draw_series(cells.map(|(ix, iy)| {
             let v = spec.values[iy][ix];
             let style = if v.is_finite() {
-                level_colour(v, range).filled()
+                fill(v).filled()
             } else {
-                missing.filled()
+                greys[kind(ix, iy)].filled()
             };
             Rectangle::new(
                 [
@@ -520,9 +560,11 @@ fn draw_heatmap<DB: DrawingBackend>(
         .map_err(err)?;
 
     // Colour bar: a column of thin rectangles with its own value axis.
+    // The legend of missing cells sits below the colour bar, outside the plot area.
+    let legend_rows = spec.missing_kinds.len() as u32;
     let mut bar_chart = ChartBuilder::on(&bar)
         .margin_top(50)
-        .margin_bottom(76)
+        .margin_bottom(76 + 22 * legend_rows)
         .margin_right(10)
         .y_label_area_size(0)
         .right_y_label_area_size(70)
@@ -548,11 +590,58 @@ fn draw_heatmap<DB: DrawingBackend>(
                     (0.0, range.0 + i as f64 * dv),
                     (1.0, range.0 + (i + 1) as f64 * dv),
                 ],
-                level_colour(v, range).filled(),
+                fill(v).filled(),
             )
         }))
         .map_err(err)?;
+    let (_, bar_h) = bar.dim_in_pixel();
+    let text = font(13).into_text_style(&bar);
+    for (i, ((label, _), grey)) in spec.missing_kinds.iter().zip(&greys).enumerate() {
+        let y = bar_h as i32 - 76 - 22 * (legend_rows as i32 - i as i32) + 30;
+        bar.draw(&Rectangle::new([(4, y), (18, y + 14)], grey.filled()))
+            .map_err(err)?;
+        bar.draw(&Rectangle::new(
+            [(4, y), (18, y + 14)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(err)?;
+        bar.draw(&Text::new(label.clone(), (22, y), text.clone()))
+            .map_err(err)?;
+    }
     Ok(())
+}
+
+/// Anchors of a blue-white-red diverging scale at h = 0, 0.1, ..., 1: dark blue far below
+/// 0, white at 0 (h = 0.5), dark red far above; symmetric in lightness so that -3 dB and
+/// +3 dB are equally strong.
+const DIVERGING: [(u8, u8, u8); 11] = [
+    (5, 48, 97),
+    (33, 102, 172),
+    (67, 147, 195),
+    (146, 197, 222),
+    (209, 229, 240),
+    (247, 247, 247),
+    (253, 219, 199),
+    (244, 165, 130),
+    (214, 96, 77),
+    (178, 24, 43),
+    (103, 0, 31),
+];
+
+/// Diverging colour of `v` within `range` (centred on its middle), clamped at the ends.
+fn diverging_colour(v: f64, range: (f64, f64)) -> RGBColor {
+    interpolate(&DIVERGING, (v - range.0) / (range.1 - range.0))
+}
+
+/// The colour at `h` in [0, 1] (clamped) of evenly spaced `anchors`, linear between them.
+fn interpolate(anchors: &[(u8, u8, u8)], h: f64) -> RGBColor {
+    let h = h.clamp(0.0, 1.0);
+    let t = h * (anchors.len() - 1) as f64;
+    let i = (t.floor() as usize).min(anchors.len() - 2);
+    let u = t - i as f64;
+    let (a, b) = (anchors[i], anchors[i + 1]);
+    let mix = |p: u8, q: u8| (p as f64 + u * (q as f64 - p as f64)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
 /// Anchors of matplotlib's viridis colour map at h = 0, 1/8, ..., 1 (perceptually uniform
@@ -572,13 +661,7 @@ const VIRIDIS: [(u8, u8, u8); 9] = [
 
 /// Viridis colour of `v` within `range`, clamped at the ends, linear between anchors.
 fn level_colour(v: f64, range: (f64, f64)) -> RGBColor {
-    let h = ((v - range.0) / (range.1 - range.0)).clamp(0.0, 1.0);
-    let t = h * (VIRIDIS.len() - 1) as f64;
-    let i = (t.floor() as usize).min(VIRIDIS.len() - 2);
-    let u = t - i as f64;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    let mix = |p: u8, q: u8| (p as f64 + u * (q as f64 - p as f64)).round() as u8;
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    interpolate(&VIRIDIS, (v - range.0) / (range.1 - range.0))
 }
 
 /// Writes a line plot of a spectrum against wavelength to `path` (.svg or .png): every x is
@@ -813,6 +896,9 @@ mod tests {
             y_labels: vec!["a".into()],
             values: vec![vec![1.0, 2.0]],
             range: None,
+            diverging: false,
+            missing_kind: Vec::new(),
+            missing_kinds: Vec::new(),
         };
         assert!(heatmap(&temp("c.svg"), &h).is_err());
     }
@@ -844,6 +930,21 @@ mod tests {
     }
 
     #[test]
+    fn diverging_scale_is_white_at_zero_and_symmetric() {
+        let r = (-10.0, 10.0);
+        assert_eq!(diverging_colour(0.0, r), RGBColor(247, 247, 247));
+        // -1 dB is bluish and +1 dB reddish: the two sides of the limit do not look alike.
+        let (below, above) = (diverging_colour(-1.0, r), diverging_colour(1.0, r));
+        assert!(
+            below.2 > below.0 && above.0 > above.2,
+            "{below:?} {above:?}"
+        );
+        // Clipped beyond the range.
+        assert_eq!(diverging_colour(25.0, r), RGBColor(103, 0, 31));
+        assert_eq!(diverging_colour(-25.0, r), RGBColor(5, 48, 97));
+    }
+
+    #[test]
     fn heatmap_writes_png() {
         let nx = 12;
         let labels: Vec<String> = ["1", "0.8", "0.63", "0.5"].map(String::from).to_vec();
@@ -868,7 +969,10 @@ mod tests {
             x_edges: (0..=nx).map(|i| 10.0 * i as f64).collect(),
             y_labels: labels,
             values,
-            range: None,
+            range: Some((-10.0, 10.0)),
+            diverging: true,
+            missing_kind: Vec::new(),
+            missing_kinds: vec![("not resolved".into(), 160)],
         };
         let png = temp("map.png");
         heatmap(&png, &h).unwrap();

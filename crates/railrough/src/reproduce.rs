@@ -504,8 +504,23 @@ fn derive_first(
     )?;
     match d.sections.into_iter().find(|s| s.index == 0) {
         Some(s) => Ok(s),
-        None => bail!("the first section could not be derived: {:?}", d.skipped),
+        None => bail!(
+            "the first section could not be derived: {}",
+            skipped_text(&d.skipped)
+        ),
     }
+}
+
+/// Skipped stretches for a message: `0.00-62.00 m: reason; ...` (none: "nothing derived").
+fn skipped_text(skipped: &[railrough_derive::SkippedSection]) -> String {
+    if skipped.is_empty() {
+        return "nothing derived".to_string();
+    }
+    skipped
+        .iter()
+        .map(|k| format!("{:.2}-{:.2} m: {}", k.start_m, k.end_m, k.reason))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 fn identify_first(
@@ -525,8 +540,8 @@ fn identify_first(
     match id.sections.into_iter().find(|s| s.index == 0) {
         Some(s) => Ok(s),
         None => bail!(
-            "the first section could not be identified: {:?}",
-            id.skipped
+            "the first section could not be identified: {}",
+            skipped_text(&id.skipped)
         ),
     }
 }
