@@ -23,6 +23,7 @@ pub mod separate;
 pub mod sleeper;
 pub mod stream;
 pub mod wheel;
+mod window_h2;
 
 pub use error::DeriveError;
 pub use identify::{identify_recording, identify_section, Identified, IdentifiedSection};

@@ -6,6 +6,7 @@ use crate::plan::{plan_sections, DeriveSettings, SectionPlan, SectionSpan, Skipp
 use crate::sleeper::{
     band_changes, fit_sleeper_lines, subtract_sleeper_lines, SleeperLine, SleeperPassing,
 };
+use crate::window_h2::{direct_line, kernel_grid, shared_moments, KernelMoments, MomentKey};
 use railrough_dynamics::{Model, RailModel, TransferPowerTable};
 use railrough_signal::{distance_segments, Detrend, Periodogram, Segment};
 use railrough_spectra::{band_levels, iso3095_2013_limit, resolved_bands, Band, BandSpectrum};
@@ -314,6 +315,9 @@ pub struct Deriver {
     kernels: HashMap<usize, Vec<(f64, f64)>>,
 }
 
+/// Segment classes whose point 1/|H|^2 a [`Deriver`] keeps across sections.
+const MAX_POINT_CLASSES: usize = 16;
+
 /// Averaged narrowband spectrum of a section before band integration.
 #[derive(Debug, Clone)]
 pub struct SectionAverage {
@@ -351,6 +355,8 @@ impl Deriver {
         // A quarter more than asked, so that a later section a little faster does not
         // rebuild it.
         let top = 1.25 * f_top_hz;
+        // The cached conversions were computed from the old table.
+        self.inv_h2.clear();
         self.power_table = TransferPowerTable::new(model, 1.0, top)
             .ok()
             .map(|t| (*model, t, top));
@@ -485,6 +491,7 @@ impl Deriver {
                 let f_top = 0.5 * fs + (KERNEL_HALF_BINS + 1) as f64 * fs / n_min as f64;
                 self.ensure_power_table(model, f_top);
                 let table = self.power_table.as_ref().map(|t| &t.1);
+                let table_top = self.power_table.as_ref().map(|t| t.2);
                 let direct = direct_power(model);
                 let tabulated = |f: f64| table.map_or_else(|| direct(f), |t| t.power_hz(f));
                 let h2: &dyn Fn(f64) -> f64 = &tabulated;
@@ -520,7 +527,18 @@ impl Deriver {
                             .map(|k| slope_line(k, df, *v, dk, last))
                             .collect();
                         let inv = cache.entry((*n, lines)).or_insert_with(|| {
-                            shape_corrected_inverse_h2_of(h2, *n, df, *v, kernel, &alpha, dk)
+                            let moments = shared_moments(
+                                MomentKey {
+                                    model: *model,
+                                    table_top_bits: table_top.map(f64::to_bits),
+                                    n: *n,
+                                    df_bits: df.to_bits(),
+                                },
+                                || KernelMoments::new(*n, kernel, kernel_grid(h2, *n, df)),
+                            );
+                            shape_corrected_inverse_h2_tabulated(
+                                &moments, *n, df, *v, kernel, &alpha, dk,
+                            )
                         });
                         self.seg_psd.clear();
                         self.seg_psd
@@ -573,8 +591,11 @@ impl Deriver {
         track_source: String,
         settings: &DeriveSettings,
     ) -> SectionOutcome {
-        // Bounds the cache by one section's segment lengths.
-        self.inv_h2.clear();
+        // Bounds the cache (kept across sections: at constant speed every section has the
+        // same segment classes).
+        if self.inv_h2.len() > MAX_POINT_CLASSES {
+            self.inv_h2.clear();
+        }
         let avg = match self.average(span, data, bad, Conversion::Roughness(model), settings) {
             Ok(avg) => avg,
             Err(reason) => return SectionOutcome::Skipped(span.skipped(reason)),
@@ -869,39 +890,45 @@ fn shape_corrected_inverse_h2_of(
     alpha: &[f64],
     dk: f64,
 ) -> Vec<f64> {
-    let steps = KERNEL_STEPS as i64;
-    let half = (KERNEL_HALF_BINS * KERNEL_STEPS) as i64;
-    let lo = -half;
-    let hi = (n / 2) as i64 * steps + half;
-    let grid: Vec<f64> = (lo..=hi)
-        .map(|i| {
-            if i == 0 {
-                0.0
-            } else {
-                h2(i as f64 / steps as f64 * df)
-            }
-        })
-        .collect();
+    let grid = kernel_grid(h2, n, df);
     let last = alpha.len().saturating_sub(1).max(1);
     (0..=n / 2)
         .map(|k| {
             if k == 0 {
                 return 0.0;
             }
-            let kf = k as f64;
             let a = alpha
                 .get(slope_line(k, df, v, dk, last))
                 .copied()
                 .unwrap_or(-2.0);
-            let base = k as i64 * steps;
-            let (mut num, mut den) = (0.0, 0.0);
-            for (i, (u, wt)) in kernel.iter().enumerate() {
-                let r = ((kf + u).abs().max(0.5 * kf)) / kf;
-                let sh = wt * (a * r.ln()).exp();
-                num += sh;
-                den += sh * grid[(base + i as i64) as usize];
+            direct_line(k, a, kernel, &grid)
+        })
+        .collect()
+}
+
+/// [`shape_corrected_inverse_h2_of`] from the tabulated moments of the segment class:
+/// equal to it within 1e-13 relative (see [`crate::window_h2`]), with no transcendental
+/// function per line.
+fn shape_corrected_inverse_h2_tabulated(
+    moments: &KernelMoments,
+    n: usize,
+    df: f64,
+    v: f64,
+    kernel: &[(f64, f64)],
+    alpha: &[f64],
+    dk: f64,
+) -> Vec<f64> {
+    let last = alpha.len().saturating_sub(1).max(1);
+    (0..=n / 2)
+        .map(|k| {
+            if k == 0 {
+                return 0.0;
             }
-            num / den
+            let a = alpha
+                .get(slope_line(k, df, v, dk, last))
+                .copied()
+                .unwrap_or(-2.0);
+            moments.line(k, a, kernel)
         })
         .collect()
 }
@@ -944,7 +971,8 @@ fn accumulate_interpolated(src: &[f64], src_dk: f64, dst: &mut [f64], dst_dk: f6
     let last = src.len() - 1;
     for (j, d) in dst.iter_mut().enumerate() {
         let pos = j as f64 * dst_dk / src_dk;
-        let k = pos.floor() as usize;
+        // pos >= 0: truncation is the floor, without a call.
+        let k = pos as usize;
         let frac = pos - k as f64;
         if k >= last {
             // At most a rounding step beyond the last source bin (the grid stops at the
