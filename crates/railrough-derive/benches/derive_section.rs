@@ -50,7 +50,7 @@ fn run(bencher: divan::Bencher, settings: DeriveSettings, fresh: bool) {
     };
     let model = Model::table1();
     let plan = plan_sections(0.0, 63.9, None, &settings).expect("plan");
-    let span = plan.sections[0].clone();
+    let span = plan.sections[0];
     let mut deriver = Deriver::new();
     bencher.bench_local(|| {
         if fresh {
