@@ -18,19 +18,23 @@ use std::path::Path;
 /// keys, wrong types, values out of their physical range.
 pub fn load_model(path: &Path) -> Result<Model, Error> {
     let table = read_toml_table(path)?;
-    let extra: &[&str] = if table.contains_key("run") {
-        EXTRA_TABLES
-    } else {
-        &[]
-    };
-    parse_model_from_table(&table, extra).map_err(|e| Error::from(e.with_path(path)))
+    // A model file may also hold the recording's `[columns]` table (read by
+    // `ColumnsTable`); a simulation file its own tables.
+    let mut extra = vec![COLUMNS_TABLE];
+    if table.contains_key("run") {
+        extra.extend_from_slice(EXTRA_TABLES);
+    }
+    parse_model_from_table(&table, &extra).map_err(|e| Error::from(e.with_path(path)))
 }
+
+/// The table of column names a model file may carry beside `[vehicle]` and `[track]`.
+const COLUMNS_TABLE: &str = "columns";
 
 /// Parses model-file text (`[vehicle]` and `[track]` tables, SI units) with the checks of
 /// [`load_model`]; errors name no file.
 pub fn model_from_toml_str(text: &str) -> Result<Model, Error> {
     let table = parse_toml_table(text)?;
-    Ok(parse_model_from_table(&table, &[])?)
+    Ok(parse_model_from_table(&table, &[COLUMNS_TABLE])?)
 }
 
 /// Builds a model from flat keys, named as in the model file (`wheel_mass`,
@@ -163,5 +167,20 @@ mod tests {
         assert_eq!(load_model(&path).unwrap(), Model::table1());
         let e = load_model(&dir.path().join("absent.toml")).unwrap_err();
         assert!(!e.is_input(), "{e}");
+    }
+
+    #[test]
+    fn a_model_file_may_hold_a_columns_table() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.toml");
+        let text = format!("{TABLE1}[columns]\ntime = \"t\"\naccel = \"acc\"\n");
+        std::fs::write(&path, &text).unwrap();
+        assert_eq!(load_model(&path).unwrap(), Model::table1());
+        assert_eq!(model_from_toml_str(&text).unwrap(), Model::table1());
+        let columns = crate::options::ColumnsTable::from_file(&path).unwrap();
+        assert_eq!(columns.time.as_deref(), Some("t"));
+        // Any other extra table is still refused, naming it.
+        let e = model_from_toml_str(&format!("{TABLE1}[colums]\n")).unwrap_err();
+        assert!(e.is_input() && e.to_string().contains("colums"), "{e}");
     }
 }
