@@ -49,7 +49,9 @@ if [ "$current" != "yes" ] || [ "${RAILROUGH_REINSTALL:-0}" = "1" ]; then
     "$python" -m pip install --quiet ./python
 fi
 
-cargo build --release --quiet -p railrough-cli
+if [ -z "${RAILROUGH_CLI:-}" ]; then
+    cargo build --release --quiet -p railrough-cli
+fi
 "$python" -c "import pyspark; print('pyspark', pyspark.__version__)"
 
 echo "== Spark tests (local[2])"
