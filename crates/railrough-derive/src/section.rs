@@ -886,6 +886,19 @@ fn shape_corrected_inverse_h2_of(
     dk: f64,
 ) -> Vec<f64> {
     let grid = kernel_grid(h2, n, df);
+    per_line(n, df, v, alpha, dk, |k, a| direct_line(k, a, kernel, &grid))
+}
+
+/// Lines 0..=n/2 of a shape-corrected 1/|H|^2: line 0 is 0, line k is `line(k, a)` with `a`
+/// the local roughness slope at that line's wavenumber (-2 beyond the slope table).
+fn per_line(
+    n: usize,
+    df: f64,
+    v: f64,
+    alpha: &[f64],
+    dk: f64,
+    line: impl Fn(usize, f64) -> f64,
+) -> Vec<f64> {
     let last = alpha.len().saturating_sub(1).max(1);
     (0..=n / 2)
         .map(|k| {
@@ -896,7 +909,7 @@ fn shape_corrected_inverse_h2_of(
                 .get(slope_line(k, df, v, dk, last))
                 .copied()
                 .unwrap_or(-2.0);
-            direct_line(k, a, kernel, &grid)
+            line(k, a)
         })
         .collect()
 }
@@ -913,19 +926,7 @@ fn shape_corrected_inverse_h2_tabulated(
     alpha: &[f64],
     dk: f64,
 ) -> Vec<f64> {
-    let last = alpha.len().saturating_sub(1).max(1);
-    (0..=n / 2)
-        .map(|k| {
-            if k == 0 {
-                return 0.0;
-            }
-            let a = alpha
-                .get(slope_line(k, df, v, dk, last))
-                .copied()
-                .unwrap_or(-2.0);
-            moments.line(k, a, kernel)
-        })
-        .collect()
+    per_line(n, df, v, alpha, dk, |k, a| moments.line(k, a, kernel))
 }
 
 /// The line of the common grid (spacing `dk`, lines 1..=`last`) whose log-slope shapes

@@ -6,7 +6,7 @@
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::report::{print_read_summary, write_summary};
 use crate::commands::{
-    events, lib, model::load_model, overlap_fraction, positive_f64, print_stdout, Context,
+    events, lib, model::load_model, overlap_fraction, positive_f64, print_channels, Context,
 };
 use anyhow::Context as _;
 use railrough::figures;
@@ -194,22 +194,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         }
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
-    if args.json {
-        let mut text = d.to_json();
-        text.push('\n');
-        return print_stdout(&text);
-    }
-    let mut text = String::new();
-    for c in &d.channels {
-        if d.is_multi() {
-            writeln!(text, "channel {} (column {})", c.label, c.column)?;
-        }
-        text.push_str(&text_report(&args, &c.report)?);
-        if d.is_multi() {
-            text.push('\n');
-        }
-    }
-    print_stdout(&text)
+    print_channels(&d, args.json, |_, report| text_report(&args, report))
 }
 
 /// " (channel LABEL)" when several channels were derived, else nothing.

@@ -5,7 +5,7 @@ use crate::commands::common_args::RecordingArgs;
 use crate::commands::derive::channel_suffix;
 use crate::commands::report::print_read_summary;
 use crate::commands::{
-    events, lib, model::load_model, overlap_fraction, positive_f64, print_stdout, Context,
+    events, lib, model::load_model, overlap_fraction, positive_f64, print_channels, Context,
 };
 use anyhow::Context as _;
 use railrough::figures;
@@ -201,22 +201,9 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         }
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
-    if args.json {
-        let mut text = d.to_json();
-        text.push('\n');
-        return print_stdout(&text);
-    }
-    let mut text = String::new();
-    for (c, sections) in d.channels.iter().zip(&identified) {
-        if d.is_multi() {
-            writeln!(text, "channel {} (column {})", c.label, c.column)?;
-        }
-        text.push_str(&text_report(&args, sections, &c.report)?);
-        if d.is_multi() {
-            text.push('\n');
-        }
-    }
-    print_stdout(&text)
+    print_channels(&d, args.json, |i, report| {
+        text_report(&args, &identified[i], report)
+    })
 }
 
 fn text_report(

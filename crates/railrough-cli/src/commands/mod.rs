@@ -101,6 +101,33 @@ pub fn print_stdout(text: &str) -> anyhow::Result<()> {
 }
 
 /// Prints `value` as one pretty JSON document on standard output.
+/// Prints the reports of every channel: the one JSON document with `json`, else each
+/// channel's text from `text(index, report)`, under a "channel LABEL (column NAME)" heading
+/// when there are several.
+pub fn print_channels<R: serde::Serialize>(
+    d: &railrough::Channels<R>,
+    json: bool,
+    mut text: impl FnMut(usize, &R) -> anyhow::Result<String>,
+) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
+    if json {
+        let mut out = d.to_json();
+        out.push('\n');
+        return print_stdout(&out);
+    }
+    let mut out = String::new();
+    for (i, c) in d.channels.iter().enumerate() {
+        if d.is_multi() {
+            writeln!(out, "channel {} (column {})", c.label, c.column)?;
+        }
+        out.push_str(&text(i, &c.report)?);
+        if d.is_multi() {
+            out.push('\n');
+        }
+    }
+    print_stdout(&out)
+}
+
 pub fn print_json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
     let mut text = serde_json::to_string_pretty(value)?;
     text.push('\n');

@@ -4,7 +4,7 @@
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::derive::channel_suffix;
 use crate::commands::report::{print_read_summary, write_summary};
-use crate::commands::{events, lib, model::load_model, positive_f64, print_stdout, Context};
+use crate::commands::{events, lib, model::load_model, positive_f64, print_channels, Context};
 use anyhow::Context as _;
 use railrough::figures;
 use railrough::{SeparateOptions, SeparateReport, WheelOutReport};
@@ -258,22 +258,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             }
         }
     }
-    if args.json {
-        let mut text = d.to_json();
-        text.push('\n');
-        return print_stdout(&text);
-    }
-    let mut text = String::new();
-    for c in &d.channels {
-        if d.is_multi() {
-            writeln!(text, "channel {} (column {})", c.label, c.column)?;
-        }
-        text.push_str(&text_report(&args, &c.report)?);
-        if d.is_multi() {
-            text.push('\n');
-        }
-    }
-    print_stdout(&text)
+    print_channels(&d, args.json, |_, report| text_report(&args, report))
 }
 
 fn fmt_opt(v: Option<f64>, width: usize) -> String {
