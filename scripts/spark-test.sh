@@ -2,7 +2,7 @@
 # The Spark job's tests (python/tests/test_spark*.py: Spark in local mode, local[2]) with
 # their install steps. Idempotent: each step runs only when its result is missing.
 #   - a Java runtime from Debian's packages (default-jre-headless) when `java` is absent;
-#   - pyspark (and duckdb and pytest, to read the output back and run the tests) from PyPI
+#   - pyspark and pyarrow (and duckdb and pytest, to read the output back and run the tests) from PyPI
 #     when absent;
 #   - the railrough Python package from ./python when it is not installed or its Python
 #     files differ from the repository's (RAILROUGH_REINSTALL=1 forces it);
@@ -27,6 +27,8 @@ java -version 2>&1 | head -n 1
 
 need=()
 "$python" -c "import pyspark" 2>/dev/null || need+=("pyspark>=4.0,<5")
+# pyspark does not bring pyarrow, which applyInPandas needs (the package's `spark` extra does).
+"$python" -c "import pyarrow" 2>/dev/null || need+=("pyarrow>=11")
 "$python" -c "import duckdb" 2>/dev/null || need+=("duckdb")
 "$python" -c "import pytest" 2>/dev/null || need+=("pytest")
 if [ ${#need[@]} -gt 0 ]; then
