@@ -293,3 +293,55 @@ fn two_channels_with_one_label_are_refused() {
     );
     common::assert_input_error(&out, &["--accel-column", "'a'"]);
 }
+
+#[test]
+fn separate_writes_one_wheel_file_per_channel() {
+    let (both, left, right) = files_with(false);
+    let model = model_file();
+    let dir = temp_path("wheels");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("wheel.json");
+    let multi = json_of(
+        "separate",
+        &both,
+        &model,
+        &two_channel_args(&["--wheel-out", out.to_str().unwrap()]),
+    );
+    assert!(
+        !out.exists(),
+        "with two channels the plain name is not written"
+    );
+    for (label, single) in [("left", &left), ("right", &right)] {
+        let own = dir.join(format!("{label}-wheel.json"));
+        let alone = dir.join(format!("alone-{label}.json"));
+        json_of(
+            "separate",
+            single,
+            &model,
+            &["--wheel-out", alone.to_str().unwrap()],
+        );
+        let read = |p: &Path| -> Value {
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap_or_else(|e| {
+                panic!("{}: {e}", p.display());
+            }))
+            .unwrap()
+        };
+        // Each channel's file is the wheel of a one-channel run on that column.
+        assert_eq!(read(&own)["bands"], read(&alone)["bands"], "{label}");
+        assert!(read(&own)["bands"]
+            .as_array()
+            .is_some_and(|b| !b.is_empty()));
+        let listed: Vec<&Value> = multi["channels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["label"] == label)
+            .collect();
+        assert_eq!(
+            listed[0]["wheel_out"]["path"].as_str(),
+            own.to_str(),
+            "{multi}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

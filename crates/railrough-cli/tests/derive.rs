@@ -9,7 +9,9 @@
 
 mod common;
 
-use common::{assert_input_error, derive, model_file, railrough, stderr, temp_path, TABLE1};
+use common::{
+    assert_input_error, derive, model_file, railrough, stderr, table_of, temp_path, TABLE1,
+};
 use railrough_derive::{derive_recording, DeriveSettings, Samples, TrackSource};
 use railrough_io::{read_recording, ReadOptions};
 use serde_json::Value;
@@ -312,6 +314,102 @@ fn text_report_csv_map_and_plots() {
     let heat = std::fs::read_to_string(dir.join("map.svg")).unwrap();
     assert!(heat.contains("Position (m)"));
     assert!(dir.join("map.png").exists());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn every_figure_has_its_table_with_the_reports_numbers() {
+    let fs = SMALL_FS;
+    // 3 sections of 3 m and a 1 m tail (skipped: a missing column of the maps).
+    let rec = write_csv(&rows((10.0 / SMALL_V * fs) as usize, fs, SMALL_V), true);
+    let model = model_file();
+    let dir = temp_path("figs-tables");
+    let mut args = SMALL.to_vec();
+    args.extend(["--plot", dir.to_str().unwrap()]);
+    let doc = derive_json(&rec, &model, &args);
+    let sections = doc["sections"].as_array().unwrap();
+    assert_eq!(sections.len(), 3);
+
+    // Every figure file has a table of the same name.
+    let mut figures = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "svg" || e == "png") {
+            assert!(
+                p.with_extension("csv").is_file(),
+                "{} has no table",
+                p.display()
+            );
+            figures += 1;
+        }
+    }
+    // Three section spectra and two maps, SVG and PNG each.
+    assert_eq!(figures, 2 * (3 + 2));
+
+    let num = |c: &str| -> f64 { c.parse().unwrap_or_else(|_| panic!("'{c}' is a number")) };
+    for s in sections {
+        let i = s["index"].as_u64().unwrap();
+        let (header, rows) = table_of(&dir.join(format!("section-{i:03}.csv")));
+        assert_eq!(header, ["series", "wavelength_m", "level_db"]);
+        let derived: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r[0] == "derived rail roughness")
+            .map(|r| (num(&r[1]), num(&r[2])))
+            .collect();
+        let bands = s["bands"].as_array().unwrap();
+        assert_eq!(derived.len(), bands.len());
+        for ((w, l), b) in derived.iter().zip(bands) {
+            // The same f64, written in its shortest round-trip form by both.
+            assert_eq!(w.to_bits(), b["wavelength_m"].as_f64().unwrap().to_bits());
+            assert_eq!(l.to_bits(), b["level_db"].as_f64().unwrap().to_bits());
+        }
+    }
+
+    // The maps: one row per column (section or skipped stretch) x band, the section's band
+    // level or exceedance where it has one, and why not where it has none.
+    for (stem, key) in [("map", "level_db"), ("map-exceedance", "exceedance_db")] {
+        let (header, rows) = table_of(&dir.join(format!("{stem}.csv")));
+        assert_eq!(
+            header,
+            [
+                "section",
+                "start_m",
+                "end_m",
+                "wavelength_m",
+                key,
+                "missing"
+            ]
+        );
+        let mut cells = 0;
+        for s in sections {
+            let i = s["index"].as_u64().unwrap().to_string();
+            let mine: Vec<&Vec<String>> = rows.iter().filter(|r| r[0] == i).collect();
+            assert!(!mine.is_empty(), "section {i} in {stem}.csv");
+            for r in &mine {
+                let bits = |k: &str| s[k].as_f64().unwrap().to_bits();
+                assert_eq!(num(&r[1]).to_bits(), bits("start_m"));
+                assert_eq!(num(&r[2]).to_bits(), bits("end_m"));
+                let band = s["bands"].as_array().unwrap().iter().find(|b| {
+                    b["wavelength_m"].as_f64().map(f64::to_bits) == Some(num(&r[3]).to_bits())
+                });
+                match band.and_then(|b| b[key].as_f64()) {
+                    Some(v) => {
+                        assert_eq!(num(&r[4]).to_bits(), v.to_bits(), "{stem} {r:?}");
+                        assert_eq!(r[5], "");
+                        cells += 1;
+                    }
+                    None => assert!(r[4].is_empty() && !r[5].is_empty(), "{stem} {r:?}"),
+                }
+            }
+        }
+        assert!(cells > 0, "{stem}.csv holds values");
+        // The skipped tail is a column of missing cells.
+        assert!(
+            rows.iter()
+                .any(|r| r[0].is_empty() && r[5] == "skipped section"),
+            "{stem}.csv"
+        );
+    }
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -98,26 +98,59 @@ fn readme_session_runs_as_written_and_maps_the_corrugation() {
         assert!((k / 77.0e6 - 1.0).abs() < 0.10, "k'f = {k:e}");
     }
 
-    // derive: six 62 m sections; the 50 mm corrugation at 8 dB re 1 um over the ISO limit
-    // background (-1.1 dB in that band) makes 10 lg(10^0.8 + 10^-0.11) = 8.5 dB in every
-    // section. 1.5 dB: the derivation's worst band error on exact parameters is 0.4 dB,
-    // the identified foundation and the background's random draw add less than 1 dB.
+    // derive: six 62 m sections. The 50 mm corrugation, 8 dB re 1 um where it is
+    // (130-240 m), is on a fraction f of a section's 62 m, over the ISO limit background
+    // (-1.1 dB in that band): the section's band level is 10 lg(f 10^0.8 + 10^-0.11),
+    // 7.9 dB (f = 56/62) and 7.8 dB (54/62) in the third and fourth sections, the limit
+    // elsewhere. 1.5 dB: the derivation's worst band error on exact parameters is 0.4 dB,
+    // the identified foundation, the Hann taper at the stretch's ends and the background's
+    // random draw add less than 1 dB.
+    let (from_m, to_m) = (130.0, 240.0);
     let map = json(&dir.join("roughness.json"));
     let sections = map["sections"].as_array().unwrap();
     assert_eq!(sections.len(), 6, "{}", sections.len());
-    for s in sections {
-        let band = s["bands"]
+    let band_50mm = |s: &serde_json::Value| -> serde_json::Value {
+        s["bands"]
             .as_array()
             .unwrap()
             .iter()
             .find(|b| (b["wavelength_m"].as_f64().unwrap() - 0.05).abs() < 1e-9)
-            .expect("a 50 mm band");
+            .expect("a 50 mm band")
+            .clone()
+    };
+    let mut corrugated = Vec::new();
+    for s in sections {
+        let (start, end) = (s["start_m"].as_f64().unwrap(), s["end_m"].as_f64().unwrap());
+        let f = ((end.min(to_m) - start.max(from_m)) / (end - start)).max(0.0);
+        let band = band_50mm(s);
         let level = band["level_db"].as_f64().unwrap();
-        assert!((level - 8.5).abs() < 1.5, "50 mm band {level} dB in {s}");
-        assert!(band["exceedance_db"].as_f64().unwrap() > 6.0, "{band}");
+        let exceedance = band["exceedance_db"].as_f64().unwrap();
+        if f > 0.0 {
+            let want = 10.0 * (f * 10f64.powf(0.8) + 10f64.powf(-0.11)).log10();
+            assert!(
+                (level - want).abs() < 1.5,
+                "50 mm band {level} dB, want {want}: {s}"
+            );
+            // Found: well above the limit.
+            assert!(exceedance > 6.0, "{band}");
+            corrugated.push(s["index"].as_u64().unwrap());
+        } else {
+            // Not found where there is none: the background is at the limit (0 dB), within
+            // the 1.5 dB above.
+            assert!(
+                exceedance.abs() < 1.5,
+                "exceedance {exceedance} dB away from the corrugation: {s}"
+            );
+        }
     }
+    assert_eq!(corrugated, [2, 3], "the sections overlapping 130-240 m");
     // The map's figures and table are there.
-    for f in ["figures/map.svg", "figures/map-exceedance.svg", "map.csv"] {
+    for f in [
+        "figures/map.svg",
+        "figures/map-exceedance.svg",
+        "figures/map-exceedance.csv",
+        "map.csv",
+    ] {
         assert!(dir.join(f).is_file(), "{f} written");
     }
     // separate wrote the wheel spectrum the last derive used.

@@ -1,5 +1,8 @@
 //! `railrough reproduce` end to end: the figures of the paper's experiments, from the binary.
 
+mod common;
+
+use common::table_of;
 use std::process::Command;
 
 fn number(v: &serde_json::Value, path: &[&str]) -> f64 {
@@ -75,5 +78,78 @@ fn reproduce_meets_the_papers_results_and_writes_its_figures() {
     for csv in ["fig1b.csv", "fig2b.csv", "fig3.csv", "table2.csv"] {
         assert!(dir.join(csv).exists(), "{csv}");
     }
+    // Every figure has its numbers beside it, in a table of the same name.
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "svg" || e == "png") {
+            assert!(
+                p.with_extension("csv").is_file(),
+                "{} has no table",
+                p.display()
+            );
+        }
+    }
+    // The band tables hold the levels the summary's errors were taken from: the largest
+    // difference of two columns is the error, to the tables' 3 decimals (two roundings of
+    // 0.0005 dB each).
+    for (table, derived, actual, path) in [
+        (
+            "fig1b.csv",
+            "exact_db",
+            "actual_db",
+            ["fig1b", "max_error_db_exact"],
+        ),
+        (
+            "fig1b.csv",
+            "kf_plus20_db",
+            "actual_db",
+            ["fig1b", "max_error_db_kf_plus20"],
+        ),
+        (
+            "fig2b.csv",
+            "identified_db",
+            "actual_db",
+            ["fig2b", "max_error_db_identified"],
+        ),
+        (
+            "fig3.csv",
+            "derived_rail_db",
+            "actual_rail_db",
+            ["fig3", "rail_max_error_db"],
+        ),
+    ] {
+        let (header, rows) = table_of(&dir.join(table));
+        let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+        let (d, a) = (col(derived), col(actual));
+        let largest = rows
+            .iter()
+            .filter(|r| !r[d].is_empty() && !r[a].is_empty())
+            .map(|r| (r[d].parse::<f64>().unwrap() - r[a].parse::<f64>().unwrap()).abs())
+            .fold(0.0, f64::max);
+        let want = number(&s, &path);
+        assert!(
+            (largest - want).abs() <= 1e-3 + 1e-9,
+            "{table}: {largest} vs {want}"
+        );
+    }
+    // The transfer function's table: |H| in dB over frequency, and the P2 marker at the
+    // summary's |H| peak.
+    let (header, rows) = table_of(&dir.join("hf.csv"));
+    assert_eq!(header, ["series", "frequency_hz", "h_db_re_1_mps2_per_m"]);
+    let p2_row = rows
+        .iter()
+        .find(|r| r[0].starts_with("marker: P2"))
+        .unwrap();
+    // The same f64, written in its shortest round-trip form by both.
+    assert_eq!(
+        p2_row[1].parse::<f64>().unwrap().to_bits(),
+        number(&s, &["p2_accel_peak_hz"]).to_bits()
+    );
+    assert!(rows.len() > 400, "{} rows", rows.len());
+    // Fig. 2(a): the ABA spectrum and both transfer functions, in dB over frequency.
+    let (header, rows) = table_of(&dir.join("fig2a.csv"));
+    assert_eq!(header, ["series", "frequency_hz", "aba_psd_db"]);
+    assert!(rows.iter().any(|r| r[0] == "ABA (simulated)"));
+    assert!(rows.iter().any(|r| r[0].starts_with("fitted |H|")));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -16,7 +16,7 @@ use crate::{
 use railrough_dynamics::Model;
 use railrough_io::{Channel, MAX_CHANNELS};
 use serde::Serialize;
-use serde_json::{Map, Value};
+use serde_json::Value;
 use std::path::Path;
 
 /// The report of one channel.
@@ -52,88 +52,203 @@ impl<R: Serialize> Channels<R> {
         self.channels.len() > 1
     }
 
-    /// The JSON value (see [`Channels`]).
+    /// The JSON value (see [`Channels`]); its objects' keys are sorted, as
+    /// `serde_json::Value` keeps them ([`Channels::to_json`] keeps the reports' order).
     pub fn to_value(&self) -> Value {
-        let values: Vec<Value> = self
+        serde_json::to_value(self.to_ordered()).unwrap_or(Value::Null)
+    }
+
+    /// The document with every object's keys in the order the reports' structs give them
+    /// (`channels` last).
+    fn to_ordered(&self) -> Ordered {
+        let values: Vec<Ordered> = self
             .channels
             .iter()
-            .map(|c| serde_json::to_value(&c.report).unwrap_or(Value::Null))
+            .map(|c| Ordered::of(&c.report))
             .collect();
         if values.len() == 1 {
-            return values.into_iter().next().unwrap_or(Value::Null);
+            return values.into_iter().next().unwrap_or(Ordered::Null);
         }
-        let objects: Vec<Map<String, Value>> = values
+        let objects: Vec<Vec<(String, Ordered)>> = values
             .into_iter()
             .map(|v| match v {
-                Value::Object(m) => m,
-                _ => Map::new(),
+                Ordered::Object(m) => m,
+                _ => Vec::new(),
             })
             .collect();
-        let mut out = Map::new();
-        let mut listed: Vec<Map<String, Value>> = self
+        let get = |o: &'_ [(String, Ordered)], key: &str| -> Option<Ordered> {
+            o.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone())
+        };
+        let mut out = Vec::new();
+        let mut listed: Vec<Vec<(String, Ordered)>> = self
             .channels
             .iter()
             .map(|c| {
-                let mut m = Map::new();
-                m.insert("label".into(), Value::String(c.label.clone()));
-                m.insert("column".into(), Value::String(c.column.clone()));
-                m
+                vec![
+                    ("label".to_string(), Ordered::String(c.label.clone())),
+                    ("column".to_string(), Ordered::String(c.column.clone())),
+                ]
             })
             .collect();
         // Keys in the first report's order.
         let keys: Vec<String> = objects
             .first()
-            .map_or_else(Vec::new, |o| o.keys().cloned().collect());
+            .map_or_else(Vec::new, |o| o.iter().map(|(k, _)| k.clone()).collect());
         for key in keys {
             if LISTS.contains(&key.as_str()) {
                 let mut merged = Vec::new();
                 for (c, o) in self.channels.iter().zip(&objects) {
-                    if let Some(Value::Array(items)) = o.get(&key) {
-                        for item in items {
-                            merged.push(labelled(item, &c.label));
-                        }
+                    if let Some(Ordered::Array(items)) = get(o, &key) {
+                        merged.extend(items.into_iter().map(|item| item.labelled(&c.label)));
                     }
                 }
-                out.insert(key, Value::Array(merged));
+                out.push((key, Ordered::Array(merged)));
             } else {
-                let first = objects[0].get(&key);
-                if objects.iter().all(|o| o.get(&key) == first) {
-                    out.insert(key, first.cloned().unwrap_or(Value::Null));
+                let first = get(&objects[0], &key);
+                if objects.iter().all(|o| get(o, &key) == first) {
+                    out.push((key, first.unwrap_or(Ordered::Null)));
                 } else {
                     for (m, o) in listed.iter_mut().zip(&objects) {
-                        m.insert(key.clone(), o.get(&key).cloned().unwrap_or(Value::Null));
+                        m.push((key.clone(), get(o, &key).unwrap_or(Ordered::Null)));
                     }
                 }
             }
         }
-        out.insert(
+        out.push((
             "channels".into(),
-            Value::Array(listed.into_iter().map(Value::Object).collect()),
-        );
-        Value::Object(out)
+            Ordered::Array(listed.into_iter().map(Ordered::Object).collect()),
+        ));
+        Ordered::Object(out)
     }
 
     /// The JSON document the command line prints (without the final line break).
     pub fn to_json(&self) -> String {
         match self.channels.as_slice() {
             [one] => crate::report::to_json(&one.report),
-            _ => crate::report::to_json(&self.to_value()),
+            _ => crate::report::to_json(&self.to_ordered()),
         }
     }
 }
 
-/// `item` with `"channel": label` in front (objects only; other values unchanged).
-fn labelled(item: &Value, label: &str) -> Value {
-    match item {
-        Value::Object(m) => {
-            let mut out = Map::new();
-            out.insert("channel".into(), Value::String(label.to_string()));
-            for (k, v) in m {
-                out.insert(k.clone(), v.clone());
+/// A JSON value whose objects keep their keys in the order they were written
+/// (`serde_json::Value` sorts them without the `preserve_order` feature, which would change
+/// the order everywhere else in the build).
+#[derive(Debug, Clone, PartialEq)]
+enum Ordered {
+    Null,
+    Bool(bool),
+    Number(serde_json::Number),
+    String(String),
+    Array(Vec<Ordered>),
+    Object(Vec<(String, Ordered)>),
+}
+
+impl Ordered {
+    /// `value` as its JSON document holds it: serialised (fields in struct order) and read
+    /// back. The reports always serialise (maps with string keys, numbers, strings,
+    /// booleans); were one not to, the value is null.
+    fn of<T: Serialize>(value: &T) -> Ordered {
+        serde_json::to_string(value)
+            .ok()
+            .and_then(|text| serde_json::from_str(&text).ok())
+            .unwrap_or(Ordered::Null)
+    }
+
+    /// `self` with `"channel": label` in front (objects only; other values unchanged).
+    fn labelled(self, label: &str) -> Ordered {
+        match self {
+            Ordered::Object(m) => {
+                let mut out = Vec::with_capacity(m.len() + 1);
+                out.push(("channel".to_string(), Ordered::String(label.to_string())));
+                out.extend(m);
+                Ordered::Object(out)
             }
-            Value::Object(out)
+            other => other,
         }
-        other => other.clone(),
+    }
+}
+
+impl Serialize for Ordered {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::{SerializeMap, SerializeSeq};
+        match self {
+            Ordered::Null => s.serialize_unit(),
+            Ordered::Bool(b) => s.serialize_bool(*b),
+            Ordered::Number(n) => n.serialize(s),
+            Ordered::String(t) => s.serialize_str(t),
+            Ordered::Array(items) => {
+                let mut seq = s.serialize_seq(Some(items.len()))?;
+                for item in items {
+                    seq.serialize_element(item)?;
+                }
+                seq.end()
+            }
+            Ordered::Object(entries) => {
+                let mut map = s.serialize_map(Some(entries.len()))?;
+                for (k, v) in entries {
+                    map.serialize_entry(k, v)?;
+                }
+                map.end()
+            }
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Ordered {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Ordered, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Ordered;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a JSON value")
+            }
+            fn visit_unit<E>(self) -> Result<Ordered, E> {
+                Ok(Ordered::Null)
+            }
+            fn visit_none<E>(self) -> Result<Ordered, E> {
+                Ok(Ordered::Null)
+            }
+            fn visit_bool<E>(self, v: bool) -> Result<Ordered, E> {
+                Ok(Ordered::Bool(v))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Ordered, E> {
+                Ok(Ordered::Number(v.into()))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Ordered, E> {
+                Ok(Ordered::Number(v.into()))
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Ordered, E> {
+                // JSON text holds only finite numbers.
+                Ok(serde_json::Number::from_f64(v).map_or(Ordered::Null, Ordered::Number))
+            }
+            fn visit_str<E>(self, v: &str) -> Result<Ordered, E> {
+                Ok(Ordered::String(v.to_string()))
+            }
+            fn visit_string<E>(self, v: String) -> Result<Ordered, E> {
+                Ok(Ordered::String(v))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Ordered, A::Error> {
+                let mut items = Vec::new();
+                while let Some(item) = a.next_element()? {
+                    items.push(item);
+                }
+                Ok(Ordered::Array(items))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Ordered, A::Error> {
+                let mut entries = Vec::new();
+                while let Some((k, v)) = a.next_entry::<String, Ordered>()? {
+                    entries.push((k, v));
+                }
+                Ok(Ordered::Object(entries))
+            }
+        }
+        d.deserialize_any(Visit)
     }
 }
 
@@ -356,6 +471,69 @@ mod tests {
                 {"label": "right", "column": "acc_r", "recording": {"rows": 12}}
             ])
         );
+    }
+
+    #[derive(Serialize)]
+    struct Item {
+        zeta_m: f64,
+        alpha_db: f64,
+    }
+
+    #[derive(Serialize)]
+    struct Unsorted {
+        settings: Item,
+        sections: Vec<Item>,
+        recording: Item,
+    }
+
+    #[test]
+    fn several_channels_keep_the_struct_order_of_keys() {
+        let report = |x: f64| Unsorted {
+            settings: Item {
+                zeta_m: 1.0,
+                alpha_db: 2.0,
+            },
+            sections: vec![Item {
+                zeta_m: x,
+                alpha_db: 0.1,
+            }],
+            recording: Item {
+                zeta_m: x,
+                alpha_db: 3.0,
+            },
+        };
+        let c = Channels {
+            channels: ["left", "right"]
+                .iter()
+                .enumerate()
+                .map(|(i, l)| ChannelReport {
+                    label: l.to_string(),
+                    column: format!("acc_{l}"),
+                    report: report(i as f64),
+                })
+                .collect(),
+        };
+        let text = c.to_json();
+        let at = |needle: &str| {
+            text.find(needle)
+                .unwrap_or_else(|| panic!("{needle} in {text}"))
+        };
+        // Top level: the struct's order, then the channels; inside every object too (the
+        // label first in a section, then the struct's fields).
+        assert!(at("\"settings\"") < at("\"sections\"") && at("\"sections\"") < at("\"channels\""));
+        assert!(at("\"zeta_m\": 1.0") < at("\"alpha_db\": 2.0"), "{text}");
+        assert!(
+            at("\"channel\": \"left\"") < at("\"alpha_db\": 0.1"),
+            "{text}"
+        );
+        let section = &text[at("\"channel\": \"left\"")..];
+        assert!(section.find("zeta_m") < section.find("alpha_db"), "{text}");
+        // The channel list: label, column, then what differs (the recording).
+        let listed = &text[at("\"channels\"")..];
+        assert!(listed.find("\"label\"") < listed.find("\"column\""));
+        assert!(listed.find("\"column\"") < listed.find("\"recording\""));
+        // The same content as the sorted value.
+        assert_eq!(serde_json::from_str::<Value>(&text).unwrap(), c.to_value());
     }
 
     #[test]

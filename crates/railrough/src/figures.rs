@@ -36,8 +36,9 @@ pub fn figure_name(prefix: &str, stem: &str, ext: &str) -> String {
     }
 }
 
-/// Writes each section's spectrum (SVG and PNG) and, with several sections, the heat maps;
-/// returns the number of files written.
+/// Writes each section's spectrum (SVG and PNG) and, with several sections, the heat maps,
+/// each with its numbers beside it as CSV of the same name; returns the number of figure
+/// files written (SVG and PNG, not counting the tables).
 ///
 /// `prefix` (a channel label, or empty) starts every file name; `sections` says whether
 /// the per-section spectra are drawn (the maps always are, with two sections or more).
@@ -117,17 +118,20 @@ pub fn derive_figures(
             series,
             markers: Vec::new(),
         };
+        let stem = format!("section-{:03}", sec.index);
         for ext in ["svg", "png"] {
-            let path = dir.join(figure_name(
-                prefix,
-                &format!("section-{:03}", sec.index),
-                ext,
-            ));
-            plot::wavelength_plot(&path, &spec)?;
+            plot::wavelength_plot(&dir.join(figure_name(prefix, &stem, ext)), &spec)?;
             written += 1;
         }
+        plot::write_line_csv(
+            &dir.join(figure_name(prefix, &stem, "csv")),
+            &spec,
+            "wavelength_m",
+            "level_db",
+        )?;
     }
     if d.sections.len() >= 2 {
+        let grid = MapGrid::of(d);
         for (stem, value_label, title, exceed) in [
             (
                 "map",
@@ -142,7 +146,7 @@ pub fn derive_figures(
                 true,
             ),
         ] {
-            let spec = heatmap_spec(d, value_label, title, exceed);
+            let spec = grid.heatmap_spec(value_label, title, exceed);
             if spec.values.iter().flatten().all(|v| !v.is_finite()) {
                 continue;
             }
@@ -150,85 +154,141 @@ pub fn derive_figures(
                 plot::heatmap(&dir.join(figure_name(prefix, stem, ext)), &spec)?;
                 written += 1;
             }
+            grid.write_csv(&dir.join(figure_name(prefix, stem, "csv")), exceed)?;
         }
     }
     Ok(written)
 }
 
-/// Columns along the track (derived sections; skipped stretches and gaps as missing cells),
-/// rows of bands with the shortest wavelength at the bottom.
-fn heatmap_spec(d: &DeriveReport, value_label: &str, title: &str, exceedance: bool) -> HeatmapSpec {
-    let mut cols: Vec<(f64, f64, Option<&DeriveSection>)> = d
-        .sections
-        .iter()
-        .map(|s| (s.start_m, s.end_m, Some(s)))
-        .chain(d.skipped.iter().map(|s| (s.start_m, s.end_m, None)))
-        .filter(|c| c.1 > c.0)
-        .collect();
-    cols.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut edges = vec![cols[0].0];
-    let mut cells: Vec<Option<&DeriveSection>> = Vec::new();
-    for (a, b, s) in cols {
-        let last = *edges.last().unwrap_or(&a);
-        // Sections tile the track; a start beyond the last end (1 mm slack for rounding) is
-        // a hole, drawn as a missing column.
-        if a > last + 1e-3 {
-            edges.push(a);
-            cells.push(None);
+/// The cells of a roughness map: columns along the track (derived sections; skipped
+/// stretches and gaps as missing cells), rows of bands with the shortest wavelength first
+/// (drawn at the bottom).
+struct MapGrid<'a> {
+    /// Column edges along the track, m, increasing.
+    edges: Vec<f64>,
+    /// The section of each column (`None`: skipped or a gap).
+    cells: Vec<Option<&'a DeriveSection>>,
+    /// Band wavelengths of the rows, m, shortest first.
+    rows: Vec<f64>,
+}
+
+impl<'a> MapGrid<'a> {
+    /// The grid of a report with at least one section.
+    fn of(d: &'a DeriveReport) -> MapGrid<'a> {
+        let mut cols: Vec<(f64, f64, Option<&DeriveSection>)> = d
+            .sections
+            .iter()
+            .map(|s| (s.start_m, s.end_m, Some(s)))
+            .chain(d.skipped.iter().map(|s| (s.start_m, s.end_m, None)))
+            .filter(|c| c.1 > c.0)
+            .collect();
+        cols.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut edges = vec![cols.first().map_or(0.0, |c| c.0)];
+        let mut cells: Vec<Option<&DeriveSection>> = Vec::new();
+        for (a, b, s) in cols {
+            let last = *edges.last().unwrap_or(&a);
+            // Sections tile the track; a start beyond the last end (1 mm slack for
+            // rounding) is a hole, drawn as a missing column.
+            if a > last + 1e-3 {
+                edges.push(a);
+                cells.push(None);
+            }
+            if b > *edges.last().unwrap_or(&a) {
+                edges.push(b);
+                cells.push(s);
+            }
         }
-        if b > *edges.last().unwrap_or(&a) {
-            edges.push(b);
-            cells.push(s);
-        }
+        let rows = derive_band_union(&d.sections).into_iter().rev().collect();
+        MapGrid { edges, cells, rows }
     }
-    let bands = derive_band_union(&d.sections);
-    let rows: Vec<f64> = bands.iter().rev().copied().collect();
-    // Each cell: its value, or why it has none (an index into `kinds` below).
-    let cell = |c: &Option<&DeriveSection>, w: f64| -> Result<f64, usize> {
-        let s = c.ok_or(SKIPPED)?;
+
+    /// A cell's value (the band level, or its exceedance of the limit), or why it has
+    /// none (an index into the legend of missing cells).
+    fn cell(&self, column: usize, wavelength_m: f64, exceedance: bool) -> Result<f64, usize> {
+        let s = self.cells[column].ok_or(SKIPPED)?;
         let b = s
             .bands
             .iter()
-            .find(|b| same_band(b.wavelength_m, w))
+            .find(|b| same_band(b.wavelength_m, wavelength_m))
             .ok_or(NOT_RESOLVED)?;
         if exceedance {
             b.exceedance_db.ok_or(NO_LIMIT)
         } else {
             Ok(b.level_db)
         }
-    };
-    let grid: Vec<Vec<Result<f64, usize>>> = rows
-        .iter()
-        .map(|w| cells.iter().map(|c| cell(c, *w)).collect())
-        .collect();
-    let values = grid
-        .iter()
-        .map(|r| r.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
-        .collect();
-    let missing_kind = grid
-        .iter()
-        .map(|r| r.iter().map(|v| v.err().unwrap_or(0)).collect())
-        .collect();
-    let mut kinds = vec![
-        ("not resolved".to_string(), 175),
-        ("skipped section".to_string(), 95),
-    ];
-    if exceedance {
-        kinds.push(("no limit".to_string(), 135));
     }
-    HeatmapSpec {
-        title: title.into(),
-        x_label: "Position (m)".into(),
-        y_label: "Band wavelength (m)".into(),
-        value_label: value_label.into(),
-        x_edges: edges,
-        y_labels: rows.iter().map(|w| format!("{w}")).collect(),
-        values,
-        // The limit is the point of the exceedance map: 0 dB is white, +-10 dB the ends.
-        range: exceedance.then_some((-EXCEEDANCE_CLIP_DB, EXCEEDANCE_CLIP_DB)),
-        diverging: exceedance,
-        missing_kind,
-        missing_kinds: kinds,
+
+    fn heatmap_spec(&self, value_label: &str, title: &str, exceedance: bool) -> HeatmapSpec {
+        let grid: Vec<Vec<Result<f64, usize>>> = self
+            .rows
+            .iter()
+            .map(|w| {
+                (0..self.cells.len())
+                    .map(|c| self.cell(c, *w, exceedance))
+                    .collect()
+            })
+            .collect();
+        let values = grid
+            .iter()
+            .map(|r| r.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+            .collect();
+        let missing_kind = grid
+            .iter()
+            .map(|r| r.iter().map(|v| v.err().unwrap_or(0)).collect())
+            .collect();
+        let mut kinds: Vec<(String, u8)> = MISSING
+            .iter()
+            .map(|(label, grey)| (label.to_string(), *grey))
+            .collect();
+        if !exceedance {
+            kinds.truncate(NO_LIMIT);
+        }
+        HeatmapSpec {
+            title: title.into(),
+            x_label: "Position (m)".into(),
+            y_label: "Band wavelength (m)".into(),
+            value_label: value_label.into(),
+            x_edges: self.edges.clone(),
+            y_labels: self.rows.iter().map(|w| format!("{w}")).collect(),
+            values,
+            // The limit is the point of the exceedance map: 0 dB is white, +-10 dB the
+            // ends.
+            range: exceedance.then_some((-EXCEEDANCE_CLIP_DB, EXCEEDANCE_CLIP_DB)),
+            diverging: exceedance,
+            missing_kind,
+            missing_kinds: kinds,
+        }
+    }
+
+    /// The map's numbers as CSV: one row per column x band, `section` (empty for a skipped
+    /// stretch or a gap), `start_m`, `end_m` (m), `wavelength_m` (m), `level_db` (dB re
+    /// 1 um) or `exceedance_db` (dB over the ISO 3095:2013 limit, not clipped), and
+    /// `missing` (why a cell has no value, as the figure's legend says; empty otherwise).
+    fn write_csv(&self, path: &Path, exceedance: bool) -> Result<(), Error> {
+        let value = if exceedance {
+            "exceedance_db"
+        } else {
+            "level_db"
+        };
+        crate::output::write_file(path, "figure table", |w| {
+            writeln!(w, "section,start_m,end_m,wavelength_m,{value},missing")?;
+            for (c, sec) in self.cells.iter().enumerate() {
+                let section = sec.map_or(String::new(), |s| s.index.to_string());
+                for &wl in self.rows.iter().rev() {
+                    let (v, why) = match self.cell(c, wl, exceedance) {
+                        Ok(v) => (format!("{v}"), ""),
+                        Err(k) => (String::new(), MISSING[k].0),
+                    };
+                    writeln!(
+                        w,
+                        "{section},{},{},{wl},{v},{why}",
+                        self.edges[c],
+                        self.edges[c + 1]
+                    )?;
+                }
+            }
+            Ok(())
+        })
     }
 }
 
@@ -236,6 +296,12 @@ fn heatmap_spec(d: &DeriveReport, value_label: &str, title: &str, exceedance: bo
 const NOT_RESOLVED: usize = 0;
 const SKIPPED: usize = 1;
 const NO_LIMIT: usize = 2;
+/// The legend of missing cells: label and grey level (0-255), by the indices above.
+const MISSING: [(&str, u8); 3] = [
+    ("not resolved", 175),
+    ("skipped section", 95),
+    ("no limit", 135),
+];
 
 /// The exceedance map's colour scale runs from -10 to +10 dB; beyond, cells take the end
 /// colours.
@@ -246,8 +312,8 @@ fn db(x: f64) -> f64 {
 }
 
 /// Writes one spectrum figure per section (the first [`DEFAULT_MAX_SECTION_FIGURES`]
-/// unless `all`), SVG and PNG, names starting with `prefix` (a channel label, or empty);
-/// returns the number of files.
+/// unless `all`), SVG and PNG, names starting with `prefix` (a channel label, or empty),
+/// each with its curves as CSV of the same name; returns the number of figure files.
 pub fn identify_figures(
     dir: &Path,
     sections: &[IdentifiedSection],
@@ -264,15 +330,17 @@ pub fn identify_figures(
     };
     for sec in sections.iter().take(shown) {
         let spec = section_plot(sec, model);
+        let stem = format!("identify-section-{:03}", sec.index);
         for ext in ["svg", "png"] {
-            let path = dir.join(figure_name(
-                prefix,
-                &format!("identify-section-{:03}", sec.index),
-                ext,
-            ));
-            plot::line_plot(&path, &spec)?;
+            plot::line_plot(&dir.join(figure_name(prefix, &stem, ext)), &spec)?;
             n += 1;
         }
+        plot::write_line_csv(
+            &dir.join(figure_name(prefix, &stem, "csv")),
+            &spec,
+            "frequency_hz",
+            "aba_psd_db",
+        )?;
     }
     Ok(n)
 }
@@ -433,8 +501,8 @@ fn band_range(c: &ComponentBands) -> (f64, f64) {
 
 /// Writes each section's band spectra (rail, wheel, combined, PSD subtraction) and its
 /// narrowband PSDs against wavelength (the first [`DEFAULT_MAX_SECTION_FIGURES`] sections
-/// unless `all`), SVG and PNG, names starting with `prefix` (a channel label, or empty);
-/// returns the number of files.
+/// unless `all`), SVG and PNG, names starting with `prefix` (a channel label, or empty),
+/// each with its curves as CSV of the same name; returns the number of figure files.
 pub fn separate_figures(
     dir: &Path,
     d: &SeparateReport,
@@ -536,25 +604,25 @@ pub fn separate_figures(
             ],
             markers: Vec::new(),
         };
+        let stem = format!("separate-{:03}", sec.index);
+        let narrow_stem = format!("{stem}-narrowband");
         for ext in ["svg", "png"] {
-            plot::wavelength_plot(
-                &dir.join(figure_name(
-                    prefix,
-                    &format!("separate-{:03}", sec.index),
-                    ext,
-                )),
-                &bands,
-            )?;
-            plot::wavelength_plot(
-                &dir.join(figure_name(
-                    prefix,
-                    &format!("separate-{:03}-narrowband", sec.index),
-                    ext,
-                )),
-                &narrow,
-            )?;
+            plot::wavelength_plot(&dir.join(figure_name(prefix, &stem, ext)), &bands)?;
+            plot::wavelength_plot(&dir.join(figure_name(prefix, &narrow_stem, ext)), &narrow)?;
             written += 2;
         }
+        plot::write_line_csv(
+            &dir.join(figure_name(prefix, &stem, "csv")),
+            &bands,
+            "wavelength_m",
+            "level_db",
+        )?;
+        plot::write_line_csv(
+            &dir.join(figure_name(prefix, &narrow_stem, "csv")),
+            &narrow,
+            "wavelength_m",
+            "psd_db_re_1um2_per_cycle_per_m",
+        )?;
     }
     Ok(written)
 }

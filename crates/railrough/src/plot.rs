@@ -158,6 +158,7 @@ fn register_fonts() -> Result<(), Error> {
 /// interrupted run never leaves a truncated or empty figure under the final name.
 fn render(
     path: &Path,
+    size: (u32, u32),
     draw_svg: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), Error>,
     draw_png: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), Error>,
 ) -> Result<(), Error> {
@@ -167,14 +168,14 @@ fn render(
     let tmp = crate::output::temp_path_for(path)?;
     match format {
         Format::Svg => {
-            let root = SVGBackend::new(&tmp, SIZE).into_drawing_area();
+            let root = SVGBackend::new(&tmp, size).into_drawing_area();
             draw_svg(root.clone()).with_context(what)?;
             root.present()
                 .map_err(|e| anyhow!("{e}"))
                 .with_context(what)?;
         }
         Format::Png => {
-            let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
             draw_png(root.clone()).with_context(what)?;
             root.present()
                 .map_err(|e| anyhow!("{e}"))
@@ -186,16 +187,65 @@ fn render(
 
 /// Writes a line plot to `path` (.svg or .png).
 ///
+/// A plot whose x axis is a wavelength (its label names one, as every spectrum figure's
+/// "Wavelength (m)" does) is drawn by [`wavelength_plot`], so that every spectrum runs the
+/// same way whichever function its caller chose.
+///
 /// # Errors
 /// An unsupported extension, a series with no finite point, non-positive x on a log axis,
 /// or a file that cannot be written.
 pub fn line_plot(path: &Path, spec: &PlotSpec) -> Result<(), Error> {
+    if is_wavelength_axis(&spec.x_label) {
+        return wavelength_plot(path, spec);
+    }
     let (x_range, y_range) = data_ranges(spec)?;
+    let layout = Layout::of(spec)?;
     render(
         path,
-        |root| draw_line_plot(root, spec, x_range, y_range),
-        |root| draw_line_plot(root, spec, x_range, y_range),
+        layout.size,
+        |root| draw_line_plot(root, spec, &layout, x_range, y_range).map(drop),
+        |root| draw_line_plot(root, spec, &layout, x_range, y_range).map(drop),
     )
+}
+
+/// Whether an x axis label names a wavelength (case-insensitive).
+fn is_wavelength_axis(x_label: &str) -> bool {
+    x_label.to_lowercase().contains("wavelength")
+}
+
+/// Writes the numbers of a line plot as a CSV table to `path` (atomically): a header
+/// `series,X_COLUMN,Y_COLUMN` (the column names carry their units, e.g. `wavelength_m`,
+/// `level_db`), then one row per finite point of every named series, in drawing order
+/// (unnamed series repeat a named one as markers and are left out), then one row per
+/// vertical marker (`marker: LABEL`, its x, no y). Numbers are written in Rust's shortest
+/// round-trip form, so they read back as exactly the values plotted.
+///
+/// # Errors
+/// A file that cannot be written.
+pub fn write_line_csv(
+    path: &Path,
+    spec: &PlotSpec,
+    x_column: &str,
+    y_column: &str,
+) -> Result<(), Error> {
+    crate::output::write_file(path, "figure table", |w| {
+        writeln!(w, "series,{x_column},{y_column}")?;
+        for s in spec.series.iter().filter(|s| !s.name.is_empty()) {
+            let name = crate::table::csv_text(&s.name);
+            for (x, y) in s
+                .points
+                .iter()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+            {
+                writeln!(w, "{name},{x},{y}")?;
+            }
+        }
+        for m in spec.markers.iter().filter(|m| m.x.is_finite()) {
+            let name = crate::table::csv_text(&format!("marker: {}", m.label));
+            writeln!(w, "{name},{},", m.x)?;
+        }
+        Ok(())
+    })
 }
 
 /// Writes a heatmap with a colour bar to `path` (.svg or .png).
@@ -245,6 +295,7 @@ pub fn heatmap(path: &Path, spec: &HeatmapSpec) -> Result<(), Error> {
     }
     render(
         path,
+        SIZE,
         |root| draw_heatmap(root, spec, range),
         |root| draw_heatmap(root, spec, range),
     )
@@ -317,47 +368,222 @@ fn colour(index: usize) -> RGBColor {
     PALETTE[index % PALETTE.len()]
 }
 
+/// A pixel rectangle, `x0 <= x < x1`, `y0 <= y < y1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Rect {
+    x0: i32,
+    y0: i32,
+    x1: i32,
+    y1: i32,
+}
+
+#[cfg(test)]
+impl Rect {
+    fn intersects(&self, o: &Rect) -> bool {
+        self.x0 < o.x1 && o.x0 < self.x1 && self.y0 < o.y1 && o.y0 < self.y1
+    }
+
+    fn contains(&self, o: &Rect) -> bool {
+        self.x0 <= o.x0 && o.x1 <= self.x1 && self.y0 <= o.y0 && o.y1 <= self.y1
+    }
+}
+
+/// Legend text size, px.
+const LEGEND_FONT_PX: u32 = 16;
+/// Height of one legend row, px.
+const LEGEND_ROW_PX: i32 = 24;
+/// Padding inside the legend box, px.
+const LEGEND_PAD_PX: i32 = 10;
+/// Width of the line or marker sample in front of a legend entry, px, and the gap after it.
+const LEGEND_SAMPLE_PX: i32 = 28;
+const LEGEND_SAMPLE_GAP_PX: i32 = 8;
+/// Top of the legend box, px: level with the top of the plotting area (the caption and the
+/// chart margin above it).
+const LEGEND_TOP_PX: i32 = 60;
+/// Space right of the legend box, px.
+const LEGEND_RIGHT_MARGIN_PX: i32 = 20;
+
+/// A legend entry: the series' name, style and palette index.
+type LegendEntry = (String, LineStyle, usize);
+
+/// Where a line plot's parts go: the chart (axes, plotting area, labels) keeps the left
+/// [`SIZE`] of the canvas, and the legend, when any series is named, is a box to the right
+/// of it, outside the plotting area, so that no legend ever covers a curve; the canvas is
+/// widened (and made taller when the legend needs it) to hold it.
+#[derive(Debug, Clone)]
+struct Layout {
+    /// Canvas size, px.
+    size: (u32, u32),
+    /// Width of the chart's part of the canvas, px (its height is the canvas height).
+    chart_width: u32,
+    /// The legend box and its entries (name, style, palette index), in series order.
+    legend: Option<(Rect, Vec<LegendEntry>)>,
+}
+
+impl Layout {
+    fn of(spec: &PlotSpec) -> Result<Layout, Error> {
+        register_fonts()?;
+        let entries: Vec<LegendEntry> = spec
+            .series
+            .iter()
+            .filter(|s| !s.name.is_empty())
+            .map(|s| (s.name.clone(), s.style, s.colour))
+            .collect();
+        if entries.is_empty() {
+            return Ok(Layout {
+                size: SIZE,
+                chart_width: SIZE.0,
+                legend: None,
+            });
+        }
+        let text_px = entries
+            .iter()
+            .map(|(name, _, _)| legend_text_width(name))
+            .max()
+            .unwrap_or(0);
+        let box_w = 2 * LEGEND_PAD_PX + LEGEND_SAMPLE_PX + LEGEND_SAMPLE_GAP_PX + text_px;
+        let box_h = 2 * LEGEND_PAD_PX + LEGEND_ROW_PX * entries.len() as i32;
+        let x0 = SIZE.0 as i32;
+        let rect = Rect {
+            x0,
+            y0: LEGEND_TOP_PX,
+            x1: x0 + box_w,
+            y1: LEGEND_TOP_PX + box_h,
+        };
+        let size = (
+            (rect.x1 + LEGEND_RIGHT_MARGIN_PX) as u32,
+            SIZE.1.max((rect.y1 + LEGEND_RIGHT_MARGIN_PX) as u32),
+        );
+        Ok(Layout {
+            size,
+            chart_width: SIZE.0,
+            legend: Some((rect, entries)),
+        })
+    }
+}
+
+/// Width of a legend entry's text, px: as the embedded font sets it plus 10 %, for an SVG
+/// viewer whose sans-serif font runs wider (a generous 0.6 em per character if the font
+/// cannot measure it).
+fn legend_text_width(text: &str) -> i32 {
+    font(LEGEND_FONT_PX)
+        .box_size(text)
+        .map(|(w, _)| (1.1 * w as f64).ceil() as i32)
+        .unwrap_or_else(|_| (text.chars().count() as f64 * 0.6 * LEGEND_FONT_PX as f64) as i32)
+}
+
+/// The pixel rectangle of a chart's plotting area (inside the axes).
+fn plotting_rect<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+    chart: &ChartContext<'_, DB, CT>,
+) -> Rect {
+    let (x, y) = chart.plotting_area().get_pixel_range();
+    Rect {
+        x0: x.start,
+        y0: y.start,
+        x1: x.end,
+        y1: y.end,
+    }
+}
+
+/// Draws the legend box of `layout` (if any) on the canvas `root`.
+fn draw_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    layout: &Layout,
+) -> Result<(), Error> {
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
+    let Some((r, entries)) = &layout.legend else {
+        return Ok(());
+    };
+    root.draw(&Rectangle::new(
+        [(r.x0, r.y0), (r.x1, r.y1)],
+        WHITE.filled(),
+    ))
+    .map_err(err)?;
+    root.draw(&Rectangle::new(
+        [(r.x0, r.y0), (r.x1, r.y1)],
+        RGBColor(160, 160, 160).stroke_width(1),
+    ))
+    .map_err(err)?;
+    let text = font(LEGEND_FONT_PX)
+        .into_text_style(root)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for (i, (name, style, index)) in entries.iter().enumerate() {
+        let y = r.y0 + LEGEND_PAD_PX + LEGEND_ROW_PX * i as i32 + LEGEND_ROW_PX / 2;
+        let x = r.x0 + LEGEND_PAD_PX;
+        let c = colour(*index);
+        let line = c.stroke_width(2);
+        match style {
+            LineStyle::Solid => root
+                .draw(&PathElement::new(
+                    vec![(x, y), (x + LEGEND_SAMPLE_PX, y)],
+                    line,
+                ))
+                .map_err(err)?,
+            LineStyle::Dashed => {
+                for (a, b) in [(0, 8), (12, 20), (24, LEGEND_SAMPLE_PX)] {
+                    root.draw(&PathElement::new(vec![(x + a, y), (x + b, y)], line))
+                        .map_err(err)?;
+                }
+            }
+            LineStyle::Markers => root
+                .draw(&Circle::new((x + LEGEND_SAMPLE_PX / 2, y), 3, c.filled()))
+                .map_err(err)?,
+        }
+        root.draw(&Text::new(
+            name.clone(),
+            (x + LEGEND_SAMPLE_PX + LEGEND_SAMPLE_GAP_PX, y),
+            text.clone(),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Draws a line plot on `root` laid out as `layout`; returns the plotting area's pixels.
 fn draw_line_plot<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     spec: &PlotSpec,
+    layout: &Layout,
     x: (f64, f64),
     y: (f64, f64),
-) -> Result<(), Error> {
+) -> Result<Rect, Error> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
     root.fill(&WHITE).map_err(err)?;
-    let mut builder = ChartBuilder::on(&root);
+    let (area, _) = root.split_horizontally(layout.chart_width);
+    let mut builder = ChartBuilder::on(&area);
     builder
         .caption(&spec.title, font(26))
         .margin(20)
         .x_label_area_size(56)
         .y_label_area_size(80);
-    if spec.log_x {
+    let plotted = if spec.log_x {
         let chart = builder
             .build_cartesian_2d((x.0..x.1).log_scale(), y.0..y.1)
             .map_err(err)?;
-        finish_line_plot(chart, spec, y)
+        finish_line_plot(chart, spec, y)?
     } else {
         let chart = builder
             .build_cartesian_2d(x.0..x.1, y.0..y.1)
             .map_err(err)?;
-        finish_line_plot(chart, spec, y)
-    }
+        finish_line_plot(chart, spec, y)?
+    };
+    draw_legend(&root, layout)?;
+    Ok(plotted)
 }
 
-/// Draws a line plot's series, its vertical markers (dashed, labelled at the top; markers
-/// at non-finite positions are left out) and, when a series is named, the legend at `pos`.
+/// Draws a line plot's series and its vertical markers (dashed, labelled at the top;
+/// markers at non-finite positions are left out).
 fn draw_overlays<'a, DB, X>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
     spec: &PlotSpec,
     y: (f64, f64),
-    pos: SeriesLabelPosition,
 ) -> Result<(), Error>
 where
     DB: DrawingBackend + 'a,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
-    let legend = draw_series(chart, &spec.series)?;
+    draw_series(chart, &spec.series)?;
 
     let marker_colour = RGBColor(120, 120, 120);
     for m in &spec.markers {
@@ -381,32 +607,19 @@ where
             );
         chart.draw_series(std::iter::once(label)).map_err(err)?;
     }
-
-    if legend {
-        chart
-            .configure_series_labels()
-            .position(pos)
-            .label_font(font(16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()
-            .map_err(err)?;
-    }
     Ok(())
 }
 
-/// Draws every series of a line plot (solid, dashed or markers, finite points only) with
-/// its legend entry; returns whether any series has a name (so a legend is wanted).
+/// Draws every series of a line plot (solid, dashed or markers, finite points only).
 fn draw_series<'a, DB, X>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
     series: &[Series],
-) -> Result<bool, Error>
+) -> Result<(), Error>
 where
     DB: DrawingBackend + 'a,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
-    let mut legend = false;
     for s in series {
         let c = colour(s.colour);
         let pts = s
@@ -415,44 +628,32 @@ where
             .copied()
             .filter(|(a, b)| a.is_finite() && b.is_finite());
         let stroke = c.stroke_width(2);
-        let anno = match s.style {
-            LineStyle::Solid => chart
-                .draw_series(LineSeries::new(pts, stroke))
-                .map_err(err)?,
-            LineStyle::Dashed => chart
-                .draw_series(DashedLineSeries::new(pts, 8, 5, stroke))
-                .map_err(err)?,
-            LineStyle::Markers => chart
-                .draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))
-                .map_err(err)?,
-        };
-        if !s.name.is_empty() {
-            legend = true;
-            let anno = anno.label(s.name.clone());
-            let line = c.stroke_width(2);
-            match s.style {
-                LineStyle::Solid => {
-                    anno.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line))
-                }
-                LineStyle::Dashed => anno.legend(move |(x, y)| {
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (8, 0)], line)
-                        + PathElement::new(vec![(13, 0), (20, 0)], line)
-                }),
-                LineStyle::Markers => {
-                    anno.legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()))
-                }
-            };
+        match s.style {
+            LineStyle::Solid => {
+                chart
+                    .draw_series(LineSeries::new(pts, stroke))
+                    .map_err(err)?;
+            }
+            LineStyle::Dashed => {
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 8, 5, stroke))
+                    .map_err(err)?;
+            }
+            LineStyle::Markers => {
+                chart
+                    .draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))
+                    .map_err(err)?;
+            }
         }
     }
-    Ok(legend)
+    Ok(())
 }
 
 fn finish_line_plot<'a, DB, X>(
     mut chart: ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>,
     spec: &PlotSpec,
     y: (f64, f64),
-) -> Result<(), Error>
+) -> Result<Rect, Error>
 where
     DB: DrawingBackend + 'a,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -471,7 +672,8 @@ where
         .draw()
         .map_err(err)?;
 
-    draw_overlays(&mut chart, spec, y, SeriesLabelPosition::LowerRight)
+    draw_overlays(&mut chart, spec, y)?;
+    Ok(plotting_rect(&chart))
 }
 
 fn draw_heatmap<DB: DrawingBackend>(
@@ -665,9 +867,15 @@ fn level_colour(v: f64, range: (f64, f64)) -> RGBColor {
 }
 
 /// Writes a line plot of a spectrum against wavelength to `path` (.svg or .png): every x is
-/// a wavelength in metres, drawn on a logarithmic axis that decreases to the right (long
-/// wavelengths on the left, as roughness spectra are drawn), with grid lines and labels at 1,
-/// 2 and 5 times powers of ten metres. `spec.log_x` is ignored; markers are wavelengths too.
+/// a wavelength in metres, drawn on a logarithmic axis that decreases to the right, with
+/// grid lines and labels at 1, 2 and 5 times powers of ten metres. `spec.log_x` is
+/// ignored; markers are wavelengths too.
+///
+/// Long wavelengths are on the left because that is how EN 15610 and ISO 3095 draw
+/// roughness spectra and the limit curve (band levels from the longest band down to the
+/// shortest, i.e. in order of increasing wavenumber and frequency at a given speed), and
+/// how measured roughness is usually compared against them. Every figure with a wavelength
+/// axis is drawn here ([`line_plot`] hands such plots over), so they all run the same way.
 ///
 /// # Errors
 /// As [`line_plot`], and a wavelength that is not positive.
@@ -692,15 +900,22 @@ pub fn wavelength_plot(path: &Path, spec: &PlotSpec) -> Result<(), Error> {
     for m in &mut u_spec.markers {
         m.x = to_u(m.x);
     }
-    let (x_range, y_range) = data_ranges(&u_spec)?;
-    // A little room on both sides so the end points are not on the frame.
-    let pad = 0.03 * (x_range.1 - x_range.0);
-    let x_range = (x_range.0 - pad, x_range.1 + pad);
+    let (x_range, y_range) = wavelength_axis_ranges(&u_spec)?;
+    let layout = Layout::of(&u_spec)?;
     render(
         path,
-        |root| draw_wavelength_plot(root, &u_spec, x_range, y_range),
-        |root| draw_wavelength_plot(root, &u_spec, x_range, y_range),
+        layout.size,
+        |root| draw_wavelength_plot(root, &u_spec, &layout, x_range, y_range).map(drop),
+        |root| draw_wavelength_plot(root, &u_spec, &layout, x_range, y_range).map(drop),
     )
+}
+
+/// The axis ranges of a wavelength plot whose x are already u = -lg(wavelength): the data
+/// ranges with a little room on both sides in u, so the end points are not on the frame.
+fn wavelength_axis_ranges(u_spec: &PlotSpec) -> Result<Range2, Error> {
+    let (x_range, y_range) = data_ranges(u_spec)?;
+    let pad = 0.03 * (x_range.1 - x_range.0);
+    Ok(((x_range.0 - pad, x_range.1 + pad), y_range))
 }
 
 /// Wavelengths (m) of the grid lines inside u = -lg(wavelength) in `u_range`: 1, 2 and 5
@@ -723,15 +938,19 @@ fn wavelength_ticks(u_range: (f64, f64)) -> Vec<(f64, bool)> {
     ticks
 }
 
+/// Draws a wavelength plot (x already u = -lg(wavelength)) on `root` laid out as `layout`;
+/// returns the plotting area's pixels.
 fn draw_wavelength_plot<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     spec: &PlotSpec,
+    layout: &Layout,
     x: (f64, f64),
     y: (f64, f64),
-) -> Result<(), Error> {
+) -> Result<Rect, Error> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("{e}");
     root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(&root)
+    let (area, _) = root.split_horizontally(layout.chart_width);
+    let mut chart = ChartBuilder::on(&area)
         .caption(&spec.title, font(26))
         .margin(20)
         .x_label_area_size(56)
@@ -780,7 +999,10 @@ fn draw_wavelength_plot<DB: DrawingBackend>(
         .map_err(err)?;
     }
 
-    draw_overlays(&mut chart, spec, y, SeriesLabelPosition::UpperRight)
+    draw_overlays(&mut chart, spec, y)?;
+    let plotted = plotting_rect(&chart);
+    draw_legend(&root, layout)?;
+    Ok(plotted)
 }
 
 #[cfg(test)]
@@ -901,6 +1123,180 @@ mod tests {
             missing_kinds: Vec::new(),
         };
         assert!(heatmap(&temp("c.svg"), &h).is_err());
+    }
+
+    /// Draws `spec` into a pixel buffer as the file writers do (a wavelength plot when
+    /// `wavelength`); returns the layout and the plotting area's pixels.
+    fn drawn(spec: &PlotSpec, wavelength: bool) -> (Layout, Rect) {
+        let mut spec = spec.clone();
+        let (x, y) = if wavelength {
+            for s in &mut spec.series {
+                for p in &mut s.points {
+                    p.0 = -p.0.log10();
+                }
+            }
+            spec.markers.clear();
+            spec.log_x = false;
+            wavelength_axis_ranges(&spec).unwrap()
+        } else {
+            data_ranges(&spec).unwrap()
+        };
+        let layout = Layout::of(&spec).unwrap();
+        let mut buf = vec![0u8; (layout.size.0 * layout.size.1 * 3) as usize];
+        let root = BitMapBackend::with_buffer(&mut buf, layout.size).into_drawing_area();
+        let plotted = if wavelength {
+            draw_wavelength_plot(root, &spec, &layout, x, y).unwrap()
+        } else {
+            draw_line_plot(root, &spec, &layout, x, y).unwrap()
+        };
+        (layout, plotted)
+    }
+
+    #[test]
+    fn legends_sit_outside_the_plotting_area() {
+        let curve = |name: &str, colour: usize, style: LineStyle| Series {
+            name: name.into(),
+            // Data filling the whole plotting area, corners included: any legend box inside
+            // it would cover some.
+            points: (0..=200)
+                .map(|i| {
+                    let x = 10f64.powf(-2.0 + 2.0 * i as f64 / 200.0);
+                    (x, (i % 7) as f64 + colour as f64)
+                })
+                .collect(),
+            style,
+            colour,
+        };
+        let mut spec = spec();
+        spec.series = vec![
+            curve("a short one", 0, LineStyle::Solid),
+            curve(
+                "fitted: k'f = 76.5 MN/m\u{b2}, c'f = 37.7 kN s/m\u{b2} (a long legend entry)",
+                1,
+                LineStyle::Dashed,
+            ),
+            curve("", 2, LineStyle::Markers),
+            curve("markers", 3, LineStyle::Markers),
+        ];
+        for wavelength in [false, true] {
+            let (layout, plotted) = drawn(&spec, wavelength);
+            let (legend, entries) = layout.legend.clone().expect("named series have a legend");
+            // Three named series, the unnamed one left out.
+            assert_eq!(entries.len(), 3);
+            assert!(!legend.intersects(&plotted), "{legend:?} on {plotted:?}");
+            assert!(plotted.x1 <= legend.x0, "the legend is right of the plot");
+            let canvas = Rect {
+                x0: 0,
+                y0: 0,
+                x1: layout.size.0 as i32,
+                y1: layout.size.1 as i32,
+            };
+            assert!(canvas.contains(&legend), "{legend:?} in {canvas:?}");
+            // Every entry's text fits inside the box.
+            for (name, _, _) in &entries {
+                let right = legend.x0
+                    + LEGEND_PAD_PX
+                    + LEGEND_SAMPLE_PX
+                    + LEGEND_SAMPLE_GAP_PX
+                    + legend_text_width(name);
+                assert!(right <= legend.x1, "{name}: {right} > {}", legend.x1);
+            }
+            // The plotting area keeps the size it has without a legend.
+            let mut unnamed = spec.clone();
+            for s in &mut unnamed.series {
+                s.name.clear();
+            }
+            let (plain, plain_area) = drawn(&unnamed, wavelength);
+            assert!(plain.legend.is_none());
+            assert_eq!(plain.size, SIZE);
+            assert_eq!(plain_area, plotted);
+        }
+        // Many entries: the canvas grows downwards to hold them.
+        let mut many = spec.clone();
+        many.series = (0..40)
+            .map(|i| curve(&format!("series {i}"), i, LineStyle::Solid))
+            .collect();
+        let (layout, plotted) = drawn(&many, false);
+        let (legend, _) = layout.legend.unwrap();
+        assert!(legend.y1 <= layout.size.1 as i32 && !legend.intersects(&plotted));
+    }
+
+    #[test]
+    fn wavelength_axes_run_long_to_short_in_every_plot() {
+        // Through line_plot with a log axis, as reproduce's figures and any other caller
+        // would draw a spectrum: the tick labels still run from long to short wavelengths,
+        // left to right, as wavelength_plot draws them.
+        let spec = PlotSpec {
+            title: "spectrum".into(),
+            x_label: "Wavelength (m)".into(),
+            y_label: "Roughness level (dB re 1 \u{b5}m)".into(),
+            log_x: true,
+            series: vec![Series {
+                name: "level".into(),
+                points: vec![(1.0, 10.0), (0.1, 0.0), (0.01, -8.0)],
+                style: LineStyle::Solid,
+                colour: 0,
+            }],
+            markers: vec![],
+        };
+        let svg = temp("direction.svg");
+        line_plot(&svg, &spec).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        // The (x, y) of every text element reading `label`; the x axis's tick label is the
+        // lowest one on the canvas (largest y), below the plotting area.
+        let x_of = |label: &str| -> f64 {
+            let attr = |attrs: &str, name: &str| -> f64 {
+                let at = attrs.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+                attrs[at..].split('"').next().unwrap().parse().unwrap()
+            };
+            text.split("<text")
+                .skip(1)
+                .filter_map(|t| {
+                    let (attrs, rest) = t.split_once('>')?;
+                    let content = rest.split("</text>").next()?.trim();
+                    (content == label).then(|| (attr(attrs, "x"), attr(attrs, "y")))
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap_or_else(|| panic!("no tick {label}: {text}"))
+                .0
+        };
+        assert!(
+            x_of("1") < x_of("0.1") && x_of("0.1") < x_of("0.01"),
+            "{text}"
+        );
+        let _ = std::fs::remove_file(svg);
+        assert!(is_wavelength_axis("Band wavelength (m)") && !is_wavelength_axis("f (Hz)"));
+    }
+
+    #[test]
+    fn line_tables_hold_the_plotted_numbers() {
+        let mut s = spec();
+        s.series.push(Series {
+            name: "with, comma".into(),
+            points: vec![(2.0, 0.1), (3.0, f64::NAN)],
+            style: LineStyle::Dashed,
+            colour: 1,
+        });
+        s.series.push(Series {
+            name: String::new(),
+            points: vec![(5.0, 5.0)],
+            style: LineStyle::Markers,
+            colour: 1,
+        });
+        let csv = temp("table.csv");
+        write_line_csv(&csv, &s, "frequency_hz", "level_db").unwrap();
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "series,frequency_hz,level_db");
+        // 99 points of "a", one finite point of the second series, the marker; the
+        // unnamed series is left out.
+        assert_eq!(lines.len(), 1 + 99 + 1 + 1, "{text}");
+        assert_eq!(lines[1], format!("a,1,{}", 0f64));
+        let (x, y) = (57.0f64, 57f64.ln());
+        assert!(lines.contains(&format!("a,{x},{y}").as_str()), "{text}");
+        assert_eq!(lines[100], "\"with, comma\",2,0.1");
+        assert_eq!(lines[101], "marker: m,10,");
+        let _ = std::fs::remove_file(csv);
     }
 
     #[test]

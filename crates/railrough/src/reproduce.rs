@@ -15,7 +15,7 @@
 //! distance-aligned segments, window, averaging and bands as the derivation.
 
 use crate::error::{anyhow, bail, Context as _, Error};
-use crate::plot::{line_plot, LineStyle, Marker, PlotSpec, Series};
+use crate::plot::{line_plot, write_line_csv, LineStyle, Marker, PlotSpec, Series};
 use railrough_derive::{
     derive_recording, identify_recording, max_band_error_db, profile_spectrum,
     separate::separation_length_m, separate_section, BandLevel, DeriveSettings, Deriver,
@@ -600,9 +600,24 @@ fn relative_points(levels: &[BandLevel]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Writes the figure `stem` as SVG and PNG (a wavelength axis is drawn long wavelengths
+/// first, as [`line_plot`] does for every spectrum).
 fn save_both(dir: &Path, stem: &str, spec: &PlotSpec) -> Result<(), Error> {
     line_plot(&dir.join(format!("{stem}.svg")), spec)?;
     line_plot(&dir.join(format!("{stem}.png")), spec)
+}
+
+/// [`save_both`] and the figure's numbers beside it as `stem.csv` (see
+/// [`write_line_csv`]), for the figures that have no band table of their own.
+fn save_with_table(
+    dir: &Path,
+    stem: &str,
+    spec: &PlotSpec,
+    x_column: &str,
+    y_column: &str,
+) -> Result<(), Error> {
+    save_both(dir, stem, spec)?;
+    write_line_csv(&dir.join(format!("{stem}.csv")), spec, x_column, y_column)
 }
 
 fn plot_relative_to_limit(
@@ -661,7 +676,7 @@ fn plot_transfer(dir: &Path, model: &Model, p2: &railrough_dynamics::P2) -> Resu
             label: format!("P2 {:.2} Hz", p2.accel_peak_hz),
         }],
     };
-    save_both(dir, "hf", &spec)
+    save_with_table(dir, "hf", &spec, "frequency_hz", "h_db_re_1_mps2_per_m")
 }
 
 fn plot_fig2a(dir: &Path, model: &Model, id: &IdentifiedSection) -> Result<(), Error> {
@@ -731,7 +746,7 @@ fn plot_fig2a(dir: &Path, model: &Model, id: &IdentifiedSection) -> Result<(), E
             },
         ],
     };
-    save_both(dir, "fig2a", &spec)
+    save_with_table(dir, "fig2a", &spec, "frequency_hz", "aba_psd_db")
 }
 
 fn plot_fig3(dir: &Path, curves: &[(&str, &[BandLevel], LineStyle, usize)]) -> Result<(), Error> {

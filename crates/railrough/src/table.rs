@@ -168,7 +168,7 @@ pub fn band_rows_csv(rows: &[BandRow]) -> String {
 }
 
 /// A text cell, quoted when it holds a comma, a quote or a line break.
-fn csv_text(t: &str) -> String {
+pub(crate) fn csv_text(t: &str) -> String {
     if t.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", t.replace('"', "\"\""))
     } else {

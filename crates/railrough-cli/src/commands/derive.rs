@@ -87,7 +87,10 @@ pub struct Args {
     /// map of band level along the track (position in m) and one of the exceedance of the
     /// ISO 3095:2013 limit, and each section's band spectrum against the limit (dB re 1 um
     /// over wavelength in m; by default only up to 12 sections, see --plot-sections); SVG
-    /// and PNG, file names starting with the channel label when there are several.
+    /// and PNG, file names starting with the channel label when there are several. Beside
+    /// each figure its numbers as CSV of the same name: a map's cells (section, start_m,
+    /// end_m, wavelength_m, level_db or exceedance_db, and why a cell is missing), a
+    /// spectrum's curves (series, wavelength_m, level_db).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
 

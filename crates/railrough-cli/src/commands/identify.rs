@@ -107,7 +107,9 @@ pub struct Args {
     /// axis) with the fitted and the starting transfer function scaled by the fitted
     /// roughness, and the fit window marked (the paper's Fig. 2(a)), to this directory
     /// (created if missing); SVG and PNG, the first 12 sections unless --plot-sections;
-    /// file names start with the channel label when there are several.
+    /// file names start with the channel label when there are several. Beside each figure
+    /// its curves as CSV of the same name (series, frequency_hz, aba_psd_db; the fit
+    /// window as marker rows).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
 

@@ -32,7 +32,10 @@ is within 6 dB of the rail level: a rail corrugation close to a multiple of the 
 rotation frequency was probably taken for wheel roughness, and the rail band is low.
 
 --wheel-out writes the energy average of the wheel band levels over all separated sections
-(JSON, kind \"railrough-wheel-spectrum\"), for `railrough derive --wheel-spectrum`.
+(JSON, kind \"railrough-wheel-spectrum\"), for `railrough derive --wheel-spectrum`. With
+several --accel-column channels it writes one file per channel (each channel's axle box
+sees its own wheel), named with the channel label in front: `--wheel-out out/wheel.json`
+with channels left and right writes out/left-wheel.json and out/right-wheel.json.
 
 A section with a recording fault anywhere in its revolutions is skipped, as is the
 remainder at the end; both are listed with the reason.
@@ -86,7 +89,9 @@ pub struct Args {
     pub segments: u32,
 
     /// Write the wheel roughness spectrum (energy average of the sections' wheel band
-    /// levels, dB re 1 um) to this JSON file, for `railrough derive --wheel-spectrum`.
+    /// levels, dB re 1 um) to this JSON file, for `railrough derive --wheel-spectrum`;
+    /// with several channels one file per channel, the label in front of the file name
+    /// (LABEL-WHEEL.JSON).
     #[arg(long, value_name = "WHEEL.JSON")]
     pub wheel_out: Option<PathBuf>,
 
@@ -104,6 +109,8 @@ pub struct Args {
     /// 1 um over wavelength in m), and their narrowband PSDs (dB re 1 um^2/(cycle/m) over
     /// wavelength in m, both axes logarithmic); SVG and PNG, the first 12 sections unless
     /// --plot-sections; file names start with the channel label when there are several.
+    /// Beside each figure its curves as CSV of the same name (series, wavelength_m, and
+    /// level_db or psd_db_re_1um2_per_cycle_per_m).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
 
@@ -141,25 +148,28 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ("the recording", args.input.recording.as_path()),
         ("--model", args.input.model.as_path()),
     ];
-    let outputs: Vec<(&str, &Path)> = args
-        .wheel_out
-        .as_deref()
-        .map(|p| ("--wheel-out", p))
-        .into_iter()
+    let columns = args.input.columns()?;
+    // One wheel file per channel (the label in front of the name when there are several).
+    let wheel_paths: Vec<PathBuf> = match &args.wheel_out {
+        Some(p) => wheel_out_paths(p, &columns.accel_column)?,
+        None => Vec::new(),
+    };
+    let outputs: Vec<(&str, &Path)> = wheel_paths
+        .iter()
+        .map(|p| ("--wheel-out", p.as_path()))
         .chain(args.csv.as_deref().map(|p| ("--csv", p)))
         .collect();
     railrough::output::refuse_clashes(&inputs, &outputs)?;
     // Created now, so that an unwritable --wheel-out fails before the separation.
-    let wheel_file = match &args.wheel_out {
-        Some(p) => Some(railrough::output::OutputFile::create(p, "--wheel-out")?),
-        None => None,
-    };
+    let wheel_files = wheel_paths
+        .iter()
+        .map(|p| Ok(railrough::output::OutputFile::create(p, "--wheel-out")?))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let csv_out = match &args.csv {
         Some(p) => Some(railrough::output::OutputFile::create(p, "--csv")?),
         None => None,
     };
     let model = load_model(&args.input.model)?;
-    let columns = args.input.columns()?;
     let options = SeparateOptions {
         speed: args.input.speed,
         time_column: columns.time_column.clone(),
@@ -178,12 +188,6 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         // The narrowband PSDs are kept only when reported or plotted.
         narrowband: args.narrowband || args.plot.is_some(),
     };
-    if args.wheel_out.is_some() && columns.accel_column.len() > 1 {
-        anyhow::bail!(
-            "--wheel-out stores one wheel: give one --accel-column (the channel of that wheel's \
-             axle box)"
-        );
-    }
     let mut read = None;
     let mut d = railrough::separate_channels_file(
         &args.input.recording,
@@ -212,11 +216,19 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ));
     }
 
-    if let (Some(path), Some(mut file)) = (&args.wheel_out, wheel_file) {
-        let r = &mut d.channels[0].report;
-        let w = r
-            .wheel_spectrum()
-            .ok_or_else(|| anyhow::anyhow!("no separated section to store"))?;
+    let multi = d.is_multi();
+    for ((c, path), mut file) in d.channels.iter_mut().zip(&wheel_paths).zip(wheel_files) {
+        let r = &mut c.report;
+        let w = r.wheel_spectrum().ok_or_else(|| {
+            anyhow::anyhow!(
+                "no separated section to store{}",
+                if multi {
+                    format!(" for channel {}", c.label)
+                } else {
+                    String::new()
+                }
+            )
+        })?;
         let mut text = serde_json::to_string_pretty(&w)?;
         text.push('\n');
         file.writer()
@@ -259,6 +271,23 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         }
     }
     print_channels(&d, args.json, |_, report| text_report(&args, report))
+}
+
+/// The --wheel-out file of each channel named by `specs` (`COLUMN` or `LABEL=COLUMN`):
+/// `path` itself for one channel, `LABEL-NAME` beside it for each of several.
+fn wheel_out_paths(path: &Path, specs: &[String]) -> anyhow::Result<Vec<PathBuf>> {
+    let channels = railrough::parse_channels(specs).map_err(lib)?;
+    if channels.len() <= 1 {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Ok(channels
+        .iter()
+        .map(|c| path.with_file_name(format!("{}-{name}", c.label)))
+        .collect())
 }
 
 fn fmt_opt(v: Option<f64>, width: usize) -> String {

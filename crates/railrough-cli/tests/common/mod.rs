@@ -93,3 +93,24 @@ pub fn assert_input_error(out: &Output, needles: &[&str]) {
     }
     assert!(out.stdout.is_empty());
 }
+
+/// A CSV table's header and rows, cells split at commas outside quotes (a series name in a
+/// figure's table may hold one).
+pub fn table_of(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let split = |l: &str| {
+        let (mut cells, mut cell, mut quoted) = (Vec::new(), String::new(), false);
+        for ch in l.chars() {
+            match ch {
+                '"' => quoted = !quoted,
+                ',' if !quoted => cells.push(std::mem::take(&mut cell)),
+                _ => cell.push(ch),
+            }
+        }
+        cells.push(cell);
+        cells
+    };
+    let mut lines = text.lines();
+    let header = split(lines.next().unwrap());
+    (header, lines.map(split).collect())
+}

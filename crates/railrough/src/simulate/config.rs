@@ -46,7 +46,7 @@ const ROUGHNESS_KEYS: &[&str] = &[
     "wheel_corrugation",
 ];
 
-const CORRUGATION_KEYS: &[&str] = &["wavelength", "level_db", "amplitude", "phase"];
+const CORRUGATION_KEYS: &[&str] = &["wavelength", "level_db", "amplitude", "phase", "from", "to"];
 
 const CONTACT_KEYS: &[&str] = &["model", "static_load"];
 
@@ -162,6 +162,10 @@ pub struct Corrugation {
     pub size: CorrugationSize,
     /// Phase at position 0 of the profile, rad.
     pub phase_rad: f64,
+    /// The stretch of the rail that carries it, m of track position (`from`, `to` in the
+    /// file; either end open: from the profile's start or to its end); `None`: the whole
+    /// profile. Only rail corrugation has one.
+    pub stretch_m: Option<(Option<f64>, Option<f64>)>,
 }
 
 /// The rail roughness: a base profile plus corrugation.
@@ -673,10 +677,34 @@ fn parse_corrugation(t: &toml::Table, key: &str, path: &Path) -> Result<Vec<Corr
             }
         };
         let phase_rad = optional_finite(c, &entry, "phase", path)?.unwrap_or(0.0);
+        let from = optional_finite(c, &entry, "from", path)?;
+        let to = optional_finite(c, &entry, "to", path)?;
+        let stretch_m = match (from, to) {
+            (None, None) => None,
+            _ if key != "corrugation" => {
+                let which = if from.is_some() { "from" } else { "to" };
+                return Err(key_error(
+                    path,
+                    &entry,
+                    which,
+                    "has no meaning on the wheel, whose corrugation goes all round it;                      remove it (from and to bound rail corrugation to a stretch of track)",
+                ));
+            }
+            (Some(a), Some(b)) if b <= a => {
+                return Err(key_error(
+                    path,
+                    &entry,
+                    "to",
+                    format!("= {b} m is not beyond from = {a} m: the stretch must run forward"),
+                ))
+            }
+            _ => Some((from, to)),
+        };
         out.push(Corrugation {
             wavelength_m,
             size,
             phase_rad,
+            stretch_m,
         });
     }
     Ok(out)
@@ -934,6 +962,25 @@ mod tests {
     }
 
     #[test]
+    fn corrugation_stretch_is_read_with_either_end_open() {
+        let c = parse_text(
+            "[run]\nspeed = 20\nlength = 67.0\nsample_rate = 25600\n[roughness]\n\
+             corrugation = [{ wavelength = 0.05, level_db = 8, from = 10, to = 30.5 }, \
+             { wavelength = 0.04, level_db = 2, from = 12 }, { wavelength = 0.2, level_db = 2 }]\n",
+        )
+        .unwrap();
+        let stretches: Vec<_> = c.rail.corrugation.iter().map(|c| c.stretch_m).collect();
+        assert_eq!(
+            stretches,
+            [
+                Some((Some(10.0), Some(30.5))),
+                Some((Some(12.0), None)),
+                None
+            ]
+        );
+    }
+
+    #[test]
     fn full_file_is_read() {
         let c = parse_text(
             "[run]\nlength = 10\nsample_rate = 25600\nspeed_table = [[0, 15.0], [2, 25]]\n\
@@ -1098,6 +1145,10 @@ mod tests {
             ("[roughness]\ncorrugation = [{ wavelength = -0.04, level_db = 1 }]\n", "`wavelength`"),
             ("[roughness]\ncorrugation = [{ wavelength = 0.04, level = 1 }]\n", "`level`"),
             ("[roughness]\ncorrugation = 3\n", "`corrugation`"),
+            ("[roughness]\ncorrugation = [{ wavelength = 0.05, level_db = 1, from = 20, to = 10 }]\n", "`to`"),
+            ("[roughness]\ncorrugation = [{ wavelength = 0.05, level_db = 1, from = 5, to = 5 }]\n", "`to`"),
+            ("[roughness]\ncorrugation = [{ wavelength = 0.05, level_db = 1, from = \"a\" }]\n", "`from`"),
+            ("[roughness]\nwheel_corrugation = [{ wavelength = 0.05, level_db = 1, from = 1 }]\n", "`from`"),
             ("[contact]\nmodel = \"hertz\"\n", "`static_load`"),
             ("[contact]\nmodel = \"hertz\"\nstatic_load = -1\n", "`static_load`"),
             ("[contact]\nmodel = \"spring\"\n", "`model`"),

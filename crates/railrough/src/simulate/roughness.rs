@@ -110,6 +110,13 @@ pub struct CorrugationReport {
     pub level_db: f64,
     /// Phase at the first sample, rad.
     pub phase_rad: f64,
+    /// Start of the stretch that carries it, m of track position (absent: the profile's
+    /// start).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub from_m: Option<f64>,
+    /// End of that stretch, m (absent: the profile's end).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub to_m: Option<f64>,
 }
 
 /// The recording's resolution, which bounds the roughness wavelengths.
@@ -194,6 +201,7 @@ pub fn rail(
     };
     report.corrugation = add_components(
         &mut profile,
+        start_m,
         &cfg.corrugation,
         limit,
         "corrugation",
@@ -306,6 +314,7 @@ pub fn wheel(
     };
     report.corrugation = add_components(
         &mut profile,
+        0.0,
         &cfg.corrugation,
         limit,
         "wheel_corrugation",
@@ -411,8 +420,14 @@ fn warn_if_finer(warnings: &mut Vec<String>, key: &str, dx: f64, limit: Limit) {
     }
 }
 
+/// Adds the corrugation `components` to `profile`, whose first sample is at track position
+/// `start_m`; a component with a stretch is added only to the samples at positions within
+/// it (ends included), unchanged in phase there, and leaves the rest of the profile as it
+/// was. The stretch starts and stops abruptly, as a corrugated stretch of rail does on the
+/// scale of a 4 m segment.
 fn add_components(
     profile: &mut Profile,
+    start_m: f64,
     components: &[Corrugation],
     limit: Limit,
     key: &str,
@@ -424,15 +439,46 @@ fn add_components(
             CorrugationSize::LevelDb(l) => amplitude_from_band_level(l),
             CorrugationSize::AmplitudeM(a) => a,
         };
-        let used = add_corrugation(profile, c.wavelength_m, amplitude_m, c.phase_rad)
-            .with_context(|| {
-                format!(
-                    "{}: key `{key}` in [roughness], entry {}: wavelength {} m",
-                    sim_path.display(),
-                    i + 1,
-                    c.wavelength_m
-                )
-            })?;
+        let entry = || {
+            format!(
+                "{}: key `{key}` in [roughness], entry {}",
+                sim_path.display(),
+                i + 1
+            )
+        };
+        let (from_m, to_m) = c.stretch_m.unwrap_or((None, None));
+        // The sinusoid over the whole profile, then kept only within the stretch.
+        let mut sinusoid = Profile {
+            dx_m: profile.dx_m,
+            values_m: vec![0.0; profile.values_m.len()],
+            periodic: profile.periodic,
+        };
+        let used = add_corrugation(&mut sinusoid, c.wavelength_m, amplitude_m, c.phase_rad)
+            .with_context(|| format!("{}: wavelength {} m", entry(), c.wavelength_m))?;
+        let first = from_m.unwrap_or(f64::NEG_INFINITY);
+        let last = to_m.unwrap_or(f64::INFINITY);
+        let mut touched = 0usize;
+        for (k, (v, s)) in profile
+            .values_m
+            .iter_mut()
+            .zip(&sinusoid.values_m)
+            .enumerate()
+        {
+            let x = start_m + k as f64 * profile.dx_m;
+            if x >= first && x <= last {
+                *v += s;
+                touched += 1;
+            }
+        }
+        if touched == 0 && c.stretch_m.is_some() {
+            bail!(
+                "{}: the stretch {} to {} m holds no sample of the rail profile, which covers                  {start_m} to {} m",
+                entry(),
+                from_m.map_or("the start".to_string(), |m| format!("{m}")),
+                to_m.map_or("the end".to_string(), |m| format!("{m}")),
+                start_m + profile.length_m()
+            );
+        }
         if 1.0 / used >= limit.nyquist_wavenumber {
             bail!(
                 "{}: key `{key}` in [roughness], entry {}: wavelength {} is not longer than the \
@@ -451,6 +497,8 @@ fn add_components(
             amplitude_m,
             level_db: band_level_from_amplitude(amplitude_m),
             phase_rad: c.phase_rad,
+            from_m,
+            to_m,
         });
     }
     Ok(out)
@@ -550,8 +598,80 @@ mod tests {
             wavelength_m: 0.5e-3,
             size: CorrugationSize::AmplitudeM(1e-6),
             phase_rad: 0.0,
+            stretch_m: None,
         };
         assert!((spacing(Some(Band::new(27)), &[c]) - 0.2e-3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn stretched_corrugation_is_only_within_its_stretch() {
+        let source = Source::Synthesised {
+            target: iso(),
+            offset_db: 0.0,
+            seed: 7,
+            gaussian: true,
+        };
+        let (wavelength_m, amplitude_m, phase_rad) = (0.05, 3e-6, 0.4);
+        let (from_m, to_m) = (4.0, 7.5);
+        let background = RailConfig {
+            source: source.clone(),
+            corrugation: vec![],
+        };
+        let corrugated = RailConfig {
+            source,
+            corrugation: vec![Corrugation {
+                wavelength_m,
+                size: CorrugationSize::AmplitudeM(amplitude_m),
+                phase_rad,
+                stretch_m: Some((Some(from_m), Some(to_m))),
+            }],
+        };
+        let lim = limit(20.0, 25_600.0);
+        let path = Path::new("s.toml");
+        let a = rail(&background, 10.0, lim, path).unwrap();
+        let b = rail(&corrugated, 10.0, lim, path).unwrap();
+        assert_eq!(b.report.corrugation[0].from_m, Some(from_m));
+        let dx = b.profile.dx_m;
+        let (mut inside, mut outside) = (0, 0);
+        for (k, (x, y)) in a
+            .profile
+            .values_m
+            .iter()
+            .zip(&b.profile.values_m)
+            .enumerate()
+        {
+            let pos = k as f64 * dx;
+            let added = y - x;
+            if (from_m..=to_m).contains(&pos) {
+                // The sinusoid itself, with its phase at position 0 of the profile. 1e-17 m
+                // (3e-12 of the amplitude) is rounding: the phase, ~1e3 rad, is summed in
+                // another order than the library sums it (~2e-13 rad).
+                let want =
+                    amplitude_m * (std::f64::consts::TAU * pos / wavelength_m + phase_rad).cos();
+                assert!(
+                    (added - want).abs() < 1e-17,
+                    "at {pos} m: {added} vs {want}"
+                );
+                inside += 1;
+            } else {
+                // Outside the stretch the profile is the background, bit for bit: its 50 mm
+                // content is the background's.
+                assert_eq!(x.to_bits(), y.to_bits(), "at {pos} m");
+                outside += 1;
+            }
+        }
+        // 3.5 m of the 11 m profile at 0.25 mm: 14001 samples inside with both ends, one
+        // fewer at either end where k dx rounds past the end in floating point.
+        assert!(
+            (13_999..=14_001).contains(&inside),
+            "{inside} samples inside"
+        );
+        assert_eq!(inside + outside, b.profile.values_m.len());
+        // A stretch beyond the profile is an error naming the entry.
+        let mut beyond = corrugated.clone();
+        beyond.corrugation[0].stretch_m = Some((Some(50.0), None));
+        let e = format!("{:#}", rail(&beyond, 10.0, lim, path).unwrap_err());
+        assert!(e.contains("entry 1") && e.contains("50"), "{e}");
     }
 
     #[test]
