@@ -979,28 +979,76 @@ def _read_dataset(spark: Any, path: str) -> Tuple[Any, List[Tuple[str, str]], Li
     return df, unreadable, present
 
 
-def _meta_frame(spark: Any, df: Any) -> Tuple[pd.DataFrame, pd.DataFrame]:
-    """Per (file, run) aggregates, collected: the run metadata (first value and number of
-    distinct values of each column), sample counts, problems; and per file its row count."""
+#: The most distinct metadata combinations per (file, run) that the driver reduces itself.
+#: A dataset has a few per run; only a metadata column that varies from row to row (a
+#: per-sample timestamp in a `time` column, say) makes more, and then the reduction stays in
+#: Spark instead of collecting that many rows.
+DRIVER_COMBINATIONS = 100_000
+
+
+def _meta_frame(
+    spark: Any, df: Any, driver_combinations: int = DRIVER_COMBINATIONS
+) -> Tuple[pd.DataFrame, pd.DataFrame]:
+    """Per (file, run) aggregates, collected: the run metadata (lowest and highest value of
+    each column), sample counts, problems; and per file its row count."""
     from pyspark.sql import functions as F
 
     # First the distinct metadata combinations with their counts: a hash aggregation over
-    # the sample rows (min/max of strings over every row would sort them all); then the
-    # lowest and highest value of each column per (file, run) over those few rows.
+    # the sample rows (min/max of strings over every row would sort them all).
     keys = ["_file", "run_id", "_problem", *META_COLUMNS]
     combos = df.groupBy(*keys).agg(F.count(F.lit(1)).alias("samples"))
-    aggs = [F.sum("samples").alias("samples"), F.max("_problem").alias("_problem")]
-    for c in META_COLUMNS:
-        # The lowest and highest value: they differ when a run has two values.
-        aggs.append(F.min(c).alias(c))
-        aggs.append(F.max(c).alias(f"_max_{c}"))
-    per = (
-        combos.groupBy("_file", "run_id")
-        .agg(*aggs)
-        .withColumn("run_key", F.xxhash64("run_id"))
-        .toPandas()
-    )
+    combos = combos.withColumn("run_key", F.xxhash64("run_id"))
+    # Then the lowest and highest value of each column per (file, run) over those few rows.
+    # On the driver when they are few: Spark's min/max of strings is a sort aggregation
+    # whose tasks cost more than the scan itself (measured on 4 runs x 1 min, local[1]:
+    # 16-25 s for both stages in Spark against 4.6-6.5 s with this reduction on the driver).
+    few = combos.limit(driver_combinations + 1).toPandas()
+    if len(few) <= driver_combinations:
+        per = _per_file_and_run(few)
+    else:
+        aggs = [
+            F.sum("samples").alias("samples"),
+            F.max("_problem").alias("_problem"),
+            F.first("run_key").alias("run_key"),
+        ]
+        for c in META_COLUMNS:
+            # The lowest and highest value: they differ when a run has two values.
+            aggs.append(F.min(c).alias(c))
+            aggs.append(F.max(c).alias(f"_max_{c}"))
+        per = combos.groupBy("_file", "run_id").agg(*aggs).toPandas()
     return per, per.groupby("_file", dropna=False)["samples"].sum().reset_index()
+
+
+def _per_file_and_run(combos: pd.DataFrame) -> pd.DataFrame:
+    """The reduction Spark's ``groupBy("_file", "run_id").agg(sum, max, min, max, ...)``
+    makes of the metadata combinations, done in pandas: per (file, run, with a missing run
+    id a group of its own) the samples summed, the greatest problem text, and the lowest
+    and highest value of each metadata column, nulls left out as Spark leaves them out."""
+
+    def present(values: List[Any]) -> List[Any]:
+        return [v for v in values if v is not None and not _isnan(v)]
+
+    rows = []
+    for (f, rid), g in combos.groupby(["_file", "run_id"], dropna=False, sort=False):
+        row: Dict[str, Any] = {
+            "_file": f,
+            "run_id": None if _isnan(rid) else rid,
+            "samples": int(g["samples"].sum()),
+            "_problem": max(present(g["_problem"].tolist()), default=None),
+            "run_key": g["run_key"].iloc[0],
+        }
+        for c in META_COLUMNS:
+            vals = present(g[c].tolist())
+            row[c] = min(vals, default=None)
+            row[f"_max_{c}"] = max(vals, default=None)
+        rows.append(row)
+    columns = ["_file", "run_id", "samples", "_problem", "run_key"]
+    for c in META_COLUMNS:
+        columns += [c, f"_max_{c}"]
+    per = pd.DataFrame(rows, columns=columns)
+    for c in ("chainage_start_m", "_max_chainage_start_m"):
+        per[c] = pd.to_numeric(per[c]).astype("float64")
+    return per
 
 
 def _runs_meta(per: pd.DataFrame) -> Tuple[pd.DataFrame, List[Dict[str, Any]]]:
@@ -1091,8 +1139,8 @@ def _write_atomic(spark: Any, df: Any, final: str, overwrite: bool) -> None:
         raise OSError(f"cannot move {tmp} to {final}")
 
 
-#: Rows per Arrow batch handed to the Python workers (Spark's default): sample rows to the
-#: packer (a block per run and batch), blocks to the grouped derivation.
+#: Rows per Arrow batch handed to the Python workers (Spark's default). 200 000 rows per batch
+#: measured the same (4 runs x 1 min, local[1]: 49.4 CPU-s against 47.0 and 50.8 s).
 ARROW_BATCH_ROWS = 10_000
 
 #: The result table each command writes beside OUT/runs.

@@ -516,3 +516,52 @@ def test_separate_job_bands_equal_the_cli_separate_json(session, dataset, small,
             assert list(got.wavelength_m) == [b["wavelength_m"] for b in expected], component
             assert list(got.level_db) == [b["level_db"] for b in expected], component
             assert [_none(v) for v in got.limit_db] == [b["limit_db"] for b in expected]
+
+
+def test_run_metadata_reduced_on_the_driver_equals_the_reduction_in_spark(session):
+    """The per-(file, run) metadata the driver reduces from the distinct combinations equals
+    what Spark's own groupBy/min/max gives (the path kept for datasets with too many
+    combinations): two values of a column in one run, nulls, a run over two files, rows
+    without a run id, a problem text and a numeric chainage."""
+    rows = []
+
+    def add(f, rid, n, problem=None, **meta):
+        for i in range(n):
+            row = {"_file": f, "run_id": rid, "_problem": problem, "time_s": float(i)}
+            for c in rs.META_COLUMNS:
+                row[c] = meta.get(c)
+            rows.append(row)
+
+    add("file:/d/a.parquet", "A", 5, line="north", date="2026-01-02", chainage_start_m=12.5)
+    add("file:/d/a.parquet", "A", 3, line="south", date="2026-01-02")
+    add("file:/d/b.parquet", "A", 4, line="north", vehicle="v1")
+    add("file:/d/b.parquet", "B", 6, problem="column accel_mps2 holds string values")
+    add("file:/d/c.parquet", None, 2, line="west")
+    add("file:/d/c.parquet", "C", 2, run_time="08:00:00", chainage_start_m=3.0)
+    add("file:/d/c.parquet", "C", 1, run_time="07:59:00", chainage_start_m=-1.0)
+    schema = "_file string, run_id string, _problem string, time_s double, " + ", ".join(
+        f"{c} {'double' if c == 'chainage_start_m' else 'string'}" for c in rs.META_COLUMNS
+    )
+    df = session.createDataFrame(pd.DataFrame(rows).astype(object).where(pd.notna, None), schema)
+
+    def ordered(per):
+        # Missing values as None whatever the column's dtype (pandas 3 gives Spark's strings
+        # as a string dtype with NaN); _runs_meta reads both alike.
+        per = per.astype(object).where(per.notna(), None)
+        per["run_id"] = per["run_id"].map(lambda v: "<none>" if v is None else v)
+        cols = sorted(per.columns)
+        return per[cols].sort_values(["_file", "run_id"]).reset_index(drop=True)
+
+    driver, driver_files = rs._meta_frame(session, df)
+    in_spark, spark_files = rs._meta_frame(session, df, driver_combinations=0)
+    assert len(driver) == 5  # (a, A), (b, A), (b, B), (c, none), (c, C)
+    pd.testing.assert_frame_equal(ordered(driver), ordered(in_spark), check_dtype=False)
+    pd.testing.assert_frame_equal(
+        driver_files.sort_values("_file").reset_index(drop=True),
+        spark_files.sort_values("_file").reset_index(drop=True),
+        check_dtype=False,
+    )
+    a = driver[(driver["_file"] == "file:/d/a.parquet")].iloc[0]
+    assert (a["line"], a["_max_line"], a["samples"]) == ("north", "south", 8)
+    c = driver[driver["run_id"] == "C"].iloc[0]
+    assert (c["chainage_start_m"], c["_max_chainage_start_m"]) == (-1.0, 3.0)
