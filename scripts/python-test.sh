@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Builds and installs the Python package from python/ and runs its pytest suite against the
-# CLI. Idempotent: installs maturin, numpy, pandas and pytest only when missing, then
-# reinstalls the package from the current source (pip install ./python).
+# Installs the Python package from python/ exactly as the README says (`pip install ./python`:
+# pip's isolated build, which fetches maturin itself as pyproject.toml's build-system asks, as
+# on a fresh clone) and runs its pytest suite against the CLI. Idempotent: installs numpy,
+# pandas and pytest only when missing, and removes an installed railrough first so that the
+# package tested is the one just built from the current source.
 #
 #   scripts/python-test.sh [pytest arguments]
 #
@@ -13,7 +15,6 @@ cd "$(dirname "$0")/.."
 python="${PYTHON:-python3}"
 
 missing=()
-"$python" -c "import maturin" >/dev/null 2>&1 || missing+=("maturin>=1.5,<2")
 "$python" -c "import numpy" >/dev/null 2>&1 || missing+=("numpy")
 "$python" -c "import pandas" >/dev/null 2>&1 || missing+=("pandas")
 "$python" -c "import pytest" >/dev/null 2>&1 || missing+=("pytest")
@@ -27,9 +28,10 @@ if [ -z "${RAILROUGH_CLI:-}" ]; then
   export RAILROUGH_CLI="$PWD/target/release/railrough"
 fi
 
-# The build backend is the maturin just checked for (no isolated build environment to
-# download); --force-reinstall so that the current source is what gets tested.
-"$python" -m pip install --quiet --no-build-isolation --no-deps --force-reinstall ./python
+# The README's install command, unchanged: no --no-build-isolation (which would use a maturin
+# installed here instead of the one pyproject.toml names) and no `maturin develop` shortcut.
+"$python" -m pip uninstall --quiet --yes railrough >/dev/null 2>&1 || true
+"$python" -m pip install ./python
 
 # Run from the tests folder so that `import railrough` is the installed package, not the
 # source folder python/railrough (which has no compiled module).

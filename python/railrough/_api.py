@@ -141,6 +141,29 @@ def _samples(
     return arrays, options
 
 
+def _on_samples(
+    command: str,
+    result: Any,
+    accel: Any,
+    model: Any,
+    arrays: Tuple[Any, Any, Any, Any],
+    options: Dict[str, Any],
+) -> Any:
+    """Runs `command` on in-memory samples (`arrays`: fs, time, position, speed) and wraps
+    the report JSON in `result`."""
+    native_arrays, options = _samples(command, accel, *arrays, options)
+    native = getattr(_native, command)
+    return result(native(_model(model), _options(command, options), **native_arrays))
+
+
+def _on_file(command: str, result: Any, path: Any, model: Any, options: Dict[str, Any]) -> Any:
+    """Runs `command` on a recording file and wraps the report JSON in `result`."""
+    native = getattr(_native, f"{command}_file")
+    return result(
+        native(_model(model), _options(command, options), _path("the recording", path))
+    )
+
+
 def derive(
     accel: Any,
     *,
@@ -185,9 +208,8 @@ def derive(
     RuntimeError
         Any other failure.
     """
-    arrays, options = _samples("derive", accel, fs, time, position, speed, options)
-    text = _native.derive(_model(model), _options("derive", options), **arrays)
-    return DeriveResult(text)
+    arrays = (fs, time, position, speed)
+    return _on_samples("derive", DeriveResult, accel, model, arrays, options)
 
 
 def derive_file(path: PathLike, *, model: ModelLike, **options: Any) -> DeriveResult:
@@ -200,10 +222,7 @@ def derive_file(path: PathLike, *, model: ModelLike, **options: Any) -> DeriveRe
     :class:`InputError` for bad input (a missing or invalid file, an unknown option) with
     the CLI's message.
     """
-    text = _native.derive_file(
-        _model(model), _options("derive", options), _path("the recording", path)
-    )
-    return DeriveResult(text)
+    return _on_file("derive", DeriveResult, path, model, options)
 
 
 def identify(
@@ -223,18 +242,14 @@ def identify(
     point. ``options``: ``segment_length`` (m, 8), ``segments`` (30), ``overlap``,
     ``start`` (m), ``roughness_order``, ``roughness_bands``, ``fmin`` and ``fmax`` (Hz), ...
     """
-    arrays, options = _samples("identify", accel, fs, time, position, speed, options)
-    text = _native.identify(_model(model), _options("identify", options), **arrays)
-    return IdentifyResult(text)
+    arrays = (fs, time, position, speed)
+    return _on_samples("identify", IdentifyResult, accel, model, arrays, options)
 
 
 def identify_file(path: PathLike, *, model: ModelLike, **options: Any) -> IdentifyResult:
     """Track foundation per section of a recording file; the same as
     ``railrough identify PATH --model ... --json`` (options as for :func:`identify`)."""
-    text = _native.identify_file(
-        _model(model), _options("identify", options), _path("the recording", path)
-    )
-    return IdentifyResult(text)
+    return _on_file("identify", IdentifyResult, path, model, options)
 
 
 def separate(
@@ -255,18 +270,14 @@ def separate(
     ``wheel_diameter`` (m, default the model's; the circumference is pi times it),
     ``segment_length`` (m, 4), ``segments`` (30), ``start`` (m), ...
     """
-    arrays, options = _samples("separate", accel, fs, time, position, speed, options)
-    text = _native.separate(_model(model), _options("separate", options), **arrays)
-    return SeparateResult(text)
+    arrays = (fs, time, position, speed)
+    return _on_samples("separate", SeparateResult, accel, model, arrays, options)
 
 
 def separate_file(path: PathLike, *, model: ModelLike, **options: Any) -> SeparateResult:
     """Wheel and rail roughness per section of a recording file; the same as
     ``railrough separate PATH --model ... --json`` (options as for :func:`separate`)."""
-    text = _native.separate_file(
-        _model(model), _options("separate", options), _path("the recording", path)
-    )
-    return SeparateResult(text)
+    return _on_file("separate", SeparateResult, path, model, options)
 
 
 def simulate_file(config: PathLike) -> Dict[str, np.ndarray]:

@@ -89,16 +89,6 @@ where
     }
 }
 
-/// The report with the model file named, when the model was read from one.
-macro_rules! with_model_path {
-    ($report:expr, $path:expr) => {
-        match &$path {
-            Some(path) => $report.with_model_path(path),
-            None => $report,
-        }
-    };
-}
-
 /// A report as compact JSON (the same document as the CLI's `--json`, without the
 /// indentation).
 fn report_json<R: Serialize>(report: &R) -> PyResult<String> {
@@ -443,108 +433,95 @@ impl PyModel {
 // Analyses
 // ---------------------------------------------------------------------------------------
 
-/// Roughness spectra of in-memory samples (`railrough derive`); returns the report JSON.
-#[pyfunction]
-#[pyo3(signature = (model, options, accel, fs=None, time=None, position=None, speed=None))]
-fn derive(
-    py: Python<'_>,
-    model: &PyModel,
-    options: &str,
-    accel: PyReadonlyArray1<'_, f64>,
-    fs: Option<f64>,
-    time: Option<PyReadonlyArray1<'_, f64>>,
-    position: Option<PyReadonlyArray1<'_, f64>>,
-    speed: Option<PyReadonlyArray1<'_, f64>>,
-) -> PyResult<String> {
-    let options: railrough::DeriveOptions = parse_options("derive", options)?;
-    let arrays = Arrays::new(&accel, fs, time.as_ref(), position.as_ref(), speed.as_ref())?;
-    let (model, path) = (model.inner, model.path.clone());
-    let report = run(py, || {
-        railrough::derive(&arrays.samples(), &model, &options)
-    })?;
-    report_json(&with_model_path!(report, path))
+/// A report that names the model file it was computed with, when there is one (as the
+/// CLI reports its `--model` file).
+trait NamesModel: Serialize + Send {
+    fn naming_model(self, path: Option<PathBuf>) -> Self;
 }
 
-/// Roughness spectra of a recording file (`railrough derive`); returns the report JSON.
-#[pyfunction]
-fn derive_file(py: Python<'_>, model: &PyModel, options: &str, path: PathBuf) -> PyResult<String> {
-    let options: railrough::DeriveOptions = parse_options("derive", options)?;
-    let (model, model_path) = (model.inner, model.path.clone());
-    let report = run(py, || railrough::derive_file(&path, &model, &options))?;
-    report_json(&with_model_path!(report, model_path))
+impl NamesModel for railrough::DeriveReport {
+    fn naming_model(self, path: Option<PathBuf>) -> Self {
+        match path {
+            Some(p) => self.with_model_path(&p),
+            None => self,
+        }
+    }
 }
 
-/// Track foundation per section of in-memory samples (`railrough identify`).
-#[pyfunction]
-#[pyo3(signature = (model, options, accel, fs=None, time=None, position=None, speed=None))]
-fn identify(
-    py: Python<'_>,
-    model: &PyModel,
-    options: &str,
-    accel: PyReadonlyArray1<'_, f64>,
-    fs: Option<f64>,
-    time: Option<PyReadonlyArray1<'_, f64>>,
-    position: Option<PyReadonlyArray1<'_, f64>>,
-    speed: Option<PyReadonlyArray1<'_, f64>>,
-) -> PyResult<String> {
-    let options: railrough::IdentifyOptions = parse_options("identify", options)?;
-    let arrays = Arrays::new(&accel, fs, time.as_ref(), position.as_ref(), speed.as_ref())?;
-    let (model, path) = (model.inner, model.path.clone());
-    let report = run(py, || {
-        railrough::identify(&arrays.samples(), &model, &options)
-    })?;
-    report_json(&with_model_path!(report, path))
+impl NamesModel for railrough::IdentifyReport {
+    fn naming_model(self, path: Option<PathBuf>) -> Self {
+        match path {
+            Some(p) => self.with_model_path(&p),
+            None => self,
+        }
+    }
 }
 
-/// Track foundation per section of a recording file (`railrough identify`).
-#[pyfunction]
-fn identify_file(
-    py: Python<'_>,
-    model: &PyModel,
-    options: &str,
-    path: PathBuf,
-) -> PyResult<String> {
-    let options: railrough::IdentifyOptions = parse_options("identify", options)?;
-    let (model, model_path) = (model.inner, model.path.clone());
-    let report = run(py, || railrough::identify_file(&path, &model, &options))?;
-    report_json(&with_model_path!(report, model_path))
+/// The separation report does not name the model (the CLI's JSON has no model section).
+impl NamesModel for railrough::SeparateReport {
+    fn naming_model(self, _: Option<PathBuf>) -> Self {
+        self
+    }
 }
 
-/// Wheel and rail roughness of in-memory samples (`railrough separate`).
-#[pyfunction]
-#[pyo3(signature = (model, options, accel, fs=None, time=None, position=None, speed=None))]
-fn separate(
-    py: Python<'_>,
-    model: &PyModel,
-    options: &str,
-    accel: PyReadonlyArray1<'_, f64>,
-    fs: Option<f64>,
-    time: Option<PyReadonlyArray1<'_, f64>>,
-    position: Option<PyReadonlyArray1<'_, f64>>,
-    speed: Option<PyReadonlyArray1<'_, f64>>,
-) -> PyResult<String> {
-    let options: railrough::SeparateOptions = parse_options("separate", options)?;
-    let arrays = Arrays::new(&accel, fs, time.as_ref(), position.as_ref(), speed.as_ref())?;
-    let model = model.inner;
-    let report = run(py, || {
-        railrough::separate(&arrays.samples(), &model, &options)
-    })?;
-    report_json(&report)
+/// One analysis on in-memory samples and on a recording file: the two functions
+/// `$arrays` and `$file` of `railrough::`, with options `$options` parsed for `$command`,
+/// each returning the report JSON.
+macro_rules! analysis {
+    ($arrays:ident, $file:ident, $command:literal, $options:ty, $what:literal) => {
+        #[doc = concat!($what, " of in-memory samples (`railrough ", $command, "`); returns the report JSON.")]
+        #[pyfunction]
+        #[pyo3(signature = (model, options, accel, fs=None, time=None, position=None, speed=None))]
+        fn $arrays(
+            py: Python<'_>,
+            model: &PyModel,
+            options: &str,
+            accel: PyReadonlyArray1<'_, f64>,
+            fs: Option<f64>,
+            time: Option<PyReadonlyArray1<'_, f64>>,
+            position: Option<PyReadonlyArray1<'_, f64>>,
+            speed: Option<PyReadonlyArray1<'_, f64>>,
+        ) -> PyResult<String> {
+            let options: $options = parse_options($command, options)?;
+            let arrays =
+                Arrays::new(&accel, fs, time.as_ref(), position.as_ref(), speed.as_ref())?;
+            let (model, path) = (model.inner, model.path.clone());
+            let report = run(py, || railrough::$arrays(&arrays.samples(), &model, &options))?;
+            report_json(&report.naming_model(path))
+        }
+
+        #[doc = concat!($what, " of a recording file (`railrough ", $command, "`); returns the report JSON.")]
+        #[pyfunction]
+        fn $file(py: Python<'_>, model: &PyModel, options: &str, path: PathBuf) -> PyResult<String> {
+            let options: $options = parse_options($command, options)?;
+            let (model, model_path) = (model.inner, model.path.clone());
+            let report = run(py, || railrough::$file(&path, &model, &options))?;
+            report_json(&report.naming_model(model_path))
+        }
+    };
 }
 
-/// Wheel and rail roughness of a recording file (`railrough separate`).
-#[pyfunction]
-fn separate_file(
-    py: Python<'_>,
-    model: &PyModel,
-    options: &str,
-    path: PathBuf,
-) -> PyResult<String> {
-    let options: railrough::SeparateOptions = parse_options("separate", options)?;
-    let model = model.inner;
-    let report = run(py, || railrough::separate_file(&path, &model, &options))?;
-    report_json(&report)
-}
+analysis!(
+    derive,
+    derive_file,
+    "derive",
+    railrough::DeriveOptions,
+    "Roughness spectra"
+);
+analysis!(
+    identify,
+    identify_file,
+    "identify",
+    railrough::IdentifyOptions,
+    "Track foundation per section"
+);
+analysis!(
+    separate,
+    separate_file,
+    "separate",
+    railrough::SeparateOptions,
+    "Wheel and rail roughness"
+);
 
 /// A simulated recording (`railrough simulate`): a dict of float64 arrays `time_s` (s),
 /// `position_m` (m) and `accel_mps2` (m/s^2).

@@ -13,11 +13,12 @@
 //! Both peaks are found on the real frequency axis, never on a fixed grid alone:
 //!
 //! 1. A single-degree-of-freedom estimate ([`p2_estimate_hz`]) says where P2 should be.
-//! 2. A log-spaced scan brackets every local maximum of the displacement transfer; the one
-//!    nearest the estimate (in log frequency) is P2. The bogie bounce (a decade below) and
-//!    the wheel/rail contact resonance (about 1.3 kHz for the paper's Table 1, where the
-//!    wheel hardly moves, so the displacement transfer is small there) are far from the
-//!    estimate and are never chosen.
+//! 2. A log-spaced scan brackets every local maximum of the displacement transfer above
+//!    twice the bogie bounce frequency ([`search_range_hz`]); the one nearest the estimate
+//!    (in log frequency) is P2 ([`displacement_peak`]). The bogie bounce (a decade below)
+//!    is outside the range, and the wheel/rail contact resonance (about 1.3 kHz for the
+//!    paper's Table 1, where the wheel hardly moves, so the displacement transfer is small
+//!    there) is far from the estimate and never chosen.
 //! 3. The |H| peak is the first local maximum of |H| above the displacement peak.
 //! 4. Each bracket is refined by golden-section search to a width below 1e-8 of its
 //!    frequency (6e-7 Hz at 60 Hz), with at most [`REFINE_MAX_ITERATIONS`] steps.
@@ -168,6 +169,62 @@ pub fn p2_estimate_hz(model: &Model) -> f64 {
     (k_eff / (model.vehicle.m_w + m_t)).sqrt() / (2.0 * PI)
 }
 
+/// The range a P2 peak is accepted in, Hz: from twice the bogie bounce frequency
+/// sqrt(k1/m_b)/2pi (at least 1 Hz), so that the bounce resonance (about 6 Hz for the
+/// paper's Table 1, a decade below P2) is never taken for P2, up to 4 times
+/// [`p2_estimate_hz`] (at least 500 Hz).
+pub fn search_range_hz(model: &Model) -> (f64, f64) {
+    let v = &model.vehicle;
+    let bounce_hz = (v.k1 / v.m_b).sqrt() / (2.0 * PI);
+    (
+        (2.0 * bounce_hz).max(1.0),
+        (4.0 * p2_estimate_hz(model)).max(500.0),
+    )
+}
+
+/// The scan grid of the P2 search, Hz: [`search_range_hz`], begun a factor 4 below the
+/// estimate (at most 2 Hz) so that a maximum just above the range's low end is bracketed.
+fn scan_grid(model: &Model) -> Vec<f64> {
+    let f_lo = (p2_estimate_hz(model) / 4.0).min(2.0);
+    log_grid(f_lo, search_range_hz(model).1)
+}
+
+/// The P2 peak of the displacement transfer |H_w/(H_w + H_r + 1/k_H)|: its frequency (Hz)
+/// and value (dimensionless). The one P2 finder of the workspace: [`p2`] builds on it, and
+/// the identification (`railrough-fit`) takes its frequency as a model's P2.
+///
+/// The magnitude is the one a moving wheel sees (on the discrete track the root of the
+/// bay-averaged squared magnitude, [`Model::displacement_power`], as the identification
+/// fits the bay-averaged |H|^2). Of the local maxima in [`search_range_hz`], the one
+/// nearest [`p2_estimate_hz`] in log frequency is P2. Unlike the |H| peak it exists for
+/// heavily damped tracks too, where the w^2 factor turns the |H| peak into a shoulder.
+///
+/// # Errors
+/// [`P2Error::InvalidParameter`] as for [`p2`]; [`P2Error::NoPeak`] if the displacement
+/// transfer has no local maximum in [`search_range_hz`].
+pub fn displacement_peak(model: &Model) -> Result<(f64, f64), P2Error> {
+    validate(model)?;
+    let f_est = p2_estimate_hz(model);
+    let (low_hz, high_hz) = search_range_hz(model);
+    let grid = scan_grid(model);
+    let disp = |f: f64| model.displacement_power(2.0 * PI * f).sqrt();
+    let d: Vec<f64> = grid.iter().map(|&f| disp(f)).collect();
+    let i_d = local_extrema(&d, ExtremumKind::Maximum)
+        .into_iter()
+        .filter(|&i| grid[i] > low_hz)
+        .min_by(|&a, &b| {
+            let da = (grid[a] / f_est).ln().abs();
+            let db = (grid[b] / f_est).ln().abs();
+            da.total_cmp(&db)
+        })
+        .ok_or(P2Error::NoPeak {
+            what: "displacement transfer",
+            f_min_hz: low_hz,
+            f_max_hz: high_hz,
+        })?;
+    Ok(golden_max(disp, grid[i_d - 1], grid[i_d + 1]))
+}
+
 /// The P2 resonance of `model`: the displacement-transfer peak and the |H| peak (see the
 /// module docs for the method).
 ///
@@ -188,31 +245,10 @@ pub fn p2_estimate_hz(model: &Model) -> f64 {
 /// # Ok::<(), railrough_dynamics::P2Error>(())
 /// ```
 pub fn p2(model: &Model) -> Result<P2, P2Error> {
-    validate(model)?;
-    let f_est = p2_estimate_hz(model);
-    let f_lo = (f_est / 4.0).min(2.0);
-    let f_hi = (f_est * 4.0).max(500.0);
-    let grid = log_grid(f_lo, f_hi);
-
+    let (fd, vd) = displacement_peak(model)?;
+    let grid = scan_grid(model);
     // Magnitudes as a moving wheel sees them (bay-averaged on the discrete track).
-    let disp = |f: f64| model.displacement_power(2.0 * PI * f).sqrt();
     let accel = |f: f64| model.transfer_power(2.0 * PI * f).sqrt();
-
-    let d: Vec<f64> = grid.iter().map(|&f| disp(f)).collect();
-    let i_d = local_extrema(&d, ExtremumKind::Maximum)
-        .into_iter()
-        .min_by(|&a, &b| {
-            let da = (grid[a] / f_est).ln().abs();
-            let db = (grid[b] / f_est).ln().abs();
-            da.total_cmp(&db)
-        })
-        .ok_or(P2Error::NoPeak {
-            what: "displacement transfer",
-            f_min_hz: f_lo,
-            f_max_hz: f_hi,
-        })?;
-    let (fd, vd) = golden_max(disp, grid[i_d - 1], grid[i_d + 1]);
-
     let a: Vec<f64> = grid.iter().map(|&f| accel(f)).collect();
     let no_accel_peak = P2Error::NoPeak {
         what: "|H|",

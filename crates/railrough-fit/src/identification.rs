@@ -954,9 +954,9 @@ pub fn identify(
     validate_model(model)?;
     spectrum.validate()?;
 
-    let start_p2_hz = p2_frequency_hz(model).ok_or(FitError::NoModelResonance {
-        low_hz: crate::peak::model_search_low_hz(model),
-        high_hz: 1000.0,
+    let start_p2_hz = p2_frequency_hz(model).ok_or_else(|| {
+        let (low_hz, high_hz) = railrough_dynamics::p2::search_range_hz(model);
+        FitError::NoModelResonance { low_hz, high_hz }
     })?;
     let log_std = spectrum.log_psd_std();
     let search_hz = (

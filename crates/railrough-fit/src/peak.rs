@@ -1,90 +1,29 @@
-//! The P2 resonance: of a model (golden-section search) and in a measured spectrum (smoothed
-//! log spectrum, most prominent local maximum).
+//! The P2 resonance: of a model (the one finder, in `railrough-dynamics`) and in a measured
+//! spectrum (smoothed log spectrum, most prominent local maximum).
 
 use railrough_dynamics::Model;
 use serde::{Deserialize, Serialize};
-use std::f64::consts::{LN_10, TAU};
+use std::f64::consts::LN_10;
 
-/// Upper end of the model peak search, Hz. Above this the wheel-rail contact resonance
-/// (about 1.3 kHz for Table 1) would be mistaken for P2 in the acceleration transfer.
-const MODEL_SEARCH_HIGH_HZ: f64 = 1000.0;
-/// Grid points per octave for bracketing a model peak before the golden-section search.
-const GRID_PER_OCTAVE: f64 = 48.0;
-
-/// Lower end of the model peak search, Hz: twice the bogie bounce frequency sqrt(k1/m_b)/2pi,
-/// so the bounce resonance (about 6 Hz for Table 1) is excluded.
-pub fn model_search_low_hz(model: &Model) -> f64 {
-    let v = &model.vehicle;
-    (2.0 * (v.k1 / v.m_b).sqrt() / TAU).max(1.0)
-}
-
-/// P2 resonance frequency of `model`, Hz: the highest local maximum of the displacement
-/// transfer |H_w/(H_w + H_r + 1/k_H)| between [`model_search_low_hz`] and 1 kHz.
+/// P2 resonance frequency of `model`, Hz: the peak of the displacement transfer
+/// |H_w/(H_w + H_r + 1/k_H)| as the wheel sees it (bay-averaged on the discrete track),
+/// found by the one P2 finder, [`railrough_dynamics::p2::displacement_peak`].
 ///
 /// This is the P2 of domain.md 8 (61.85 Hz for Table 1). Unlike the peak of the acceleration
 /// transfer |H| (63.66 Hz for Table 1, [`acceleration_peak_hz`]) it exists for heavily damped
 /// tracks too, where the w^2 factor turns the |H| peak into a shoulder. `None` if there is no
-/// local maximum in the range.
+/// local maximum in the search range.
 pub fn p2_frequency_hz(model: &Model) -> Option<f64> {
-    let f = |hz: f64| model.displacement_transfer(TAU * hz).norm();
-    let maxima = grid_maxima(&f, model_search_low_hz(model), MODEL_SEARCH_HIGH_HZ);
-    maxima
-        .into_iter()
-        .map(|(lo, hi)| golden_max(&f, lo, hi))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
+    railrough_dynamics::p2::displacement_peak(model)
+        .ok()
         .map(|(hz, _)| hz)
 }
 
-/// Frequency of the P2 peak of the acceleration transfer |H|, Hz: its lowest local maximum
-/// above [`model_search_low_hz`] (63.66 Hz for Table 1, domain.md 4(c)). `None` when heavy
-/// damping leaves only a shoulder.
+/// Frequency of the P2 peak of the acceleration transfer |H|, Hz (63.66 Hz for Table 1,
+/// domain.md 4(c)): [`railrough_dynamics::p2()`]'s. `None` when heavy damping leaves only a
+/// shoulder.
 pub fn acceleration_peak_hz(model: &Model) -> Option<f64> {
-    let f = |hz: f64| model.transfer_function(TAU * hz).norm();
-    grid_maxima(&f, model_search_low_hz(model), MODEL_SEARCH_HIGH_HZ)
-        .first()
-        .map(|&(lo, hi)| golden_max(&f, lo, hi).0)
-}
-
-/// Brackets (low, high) in Hz around each interior local maximum of `f` on a log grid.
-fn grid_maxima(f: &impl Fn(f64) -> f64, low_hz: f64, high_hz: f64) -> Vec<(f64, f64)> {
-    let n = ((high_hz / low_hz).log2() * GRID_PER_OCTAVE)
-        .ceil()
-        .max(3.0) as usize;
-    let grid: Vec<f64> = (0..=n)
-        .map(|i| low_hz * (high_hz / low_hz).powf(i as f64 / n as f64))
-        .collect();
-    let values: Vec<f64> = grid.iter().map(|&hz| f(hz)).collect();
-    (1..n)
-        .filter(|&i| values[i] > values[i - 1] && values[i] >= values[i + 1])
-        .map(|i| (grid[i - 1], grid[i + 1]))
-        .collect()
-}
-
-/// Golden-section search for the maximum of `f` on [lo, hi] in log frequency; returns the
-/// frequency (Hz) and the value. Converges to a relative width of 1e-10 in frequency.
-fn golden_max(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
-    let inv_phi = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut a, mut b) = (lo.ln(), hi.ln());
-    let mut c = b - inv_phi * (b - a);
-    let mut d = a + inv_phi * (b - a);
-    let (mut fc, mut fd) = (f(c.exp()), f(d.exp()));
-    while b - a > 1e-10 {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - inv_phi * (b - a);
-            fc = f(c.exp());
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + inv_phi * (b - a);
-            fd = f(d.exp());
-        }
-    }
-    let x = 0.5 * (a + b);
-    (x.exp(), f(x.exp()))
+    railrough_dynamics::p2(model).ok().map(|p| p.accel_peak_hz)
 }
 
 /// The P2 peak found in a measured spectrum.

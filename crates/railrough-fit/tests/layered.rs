@@ -119,3 +119,33 @@ fn ballast_within_ten_percent_under_welch_scatter_and_the_error_bar_holds() {
         );
     }
 }
+
+#[test]
+fn p2_of_a_layered_track_is_the_peak_the_wheel_sees() {
+    // The one P2 finder: on the discrete track the peak of the root of the bay-averaged
+    // squared displacement transfer (the magnitude the fit's bay-averaged |H|^2 implies),
+    // checked against a direct search over a 1 mHz grid from 40 to 80 Hz; 2 mHz covers the
+    // grid step. The two-layer track has no bays: the plain displacement transfer.
+    for kind in [RailModel::TwoLayer, RailModel::Discrete] {
+        let model = layered(kind);
+        let p2 = railrough_fit::p2_frequency_hz(&model).unwrap();
+        let wheel_sees = |f: f64| model.displacement_power(TAU * f).sqrt();
+        let grid_max = (0..=40_000)
+            .map(|i| 40.0 + 1e-3 * i as f64)
+            .max_by(|a, b| wheel_sees(*a).total_cmp(&wheel_sees(*b)))
+            .unwrap();
+        assert!((p2 - grid_max).abs() < 2e-3, "{kind:?}: {p2} vs {grid_max}");
+        let p = railrough_dynamics::p2(&model).unwrap();
+        assert_eq!(p.displacement_peak_hz.to_bits(), p2.to_bits(), "{kind:?}");
+    }
+    // Bay-averaging matters here: the plain transfer with the bay-averaged receptance
+    // peaks elsewhere by more than the tolerance above.
+    let model = layered(RailModel::Discrete);
+    let plain = |f: f64| model.displacement_transfer(TAU * f).norm();
+    let plain_max = (0..=40_000)
+        .map(|i| 40.0 + 1e-3 * i as f64)
+        .max_by(|a, b| plain(*a).total_cmp(&plain(*b)))
+        .unwrap();
+    let p2 = railrough_fit::p2_frequency_hz(&model).unwrap();
+    assert!((p2 - plain_max).abs() > 2e-3, "{p2} vs {plain_max}");
+}

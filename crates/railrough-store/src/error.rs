@@ -28,6 +28,16 @@ pub enum StoreError {
         #[source]
         source: parquet::errors::ParquetError,
     },
+    /// A CSV input (a limit curve) could not be read.
+    #[error(transparent)]
+    Csv(#[from] csv::Error),
+    /// An error in the context of what was being done (`cannot ingest rec.csv`).
+    #[error("{what}")]
+    Context {
+        what: String,
+        #[source]
+        source: Box<StoreError>,
+    },
     /// An Arrow batch could not be built or read.
     #[error("{what}: {source}")]
     Arrow {

@@ -11,19 +11,25 @@
 //! - [`analysis`]: trends (least-squares dB per year with its standard error) and the
 //!   grinding plan.
 //! - [`html`]: the report.
+//! - [`ingest`]: one run from recording to store ([`ingest()`]), with its summary.
+//! - [`summary`]: the plan and trend reports (JSON and text) and their inputs.
 
 pub mod analysis;
 pub mod chainage;
 pub mod error;
 pub mod html;
+pub mod ingest;
 pub mod run;
 pub mod store;
+pub mod summary;
 
 pub use analysis::{plan, trend, PlanSettings, Stretch, TrendBand, TrendSection};
 pub use chainage::{Alignment, ChainageSource, Direction, SectionGrid};
 pub use error::StoreError;
+pub use ingest::{ingest, IngestReport, IngestSettings, SkippedRange};
 pub use run::{derive_on_grid, place_recording, GridDerivation, PlacedRun, Placement};
 pub use store::{Row, Store, DEFAULT_STORE};
+pub use summary::{read_limit_curve, PlanReport, TrendReport};
 
 /// What identifies and describes a run besides its samples.
 #[derive(Debug, Clone, Default)]

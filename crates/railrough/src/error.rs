@@ -328,7 +328,7 @@ impl<T, E: Into<Error>> Context<T> for Result<T, E> {
 }
 
 /// `e` and its sources, joined by ": " (as `anyhow` prints a chain with `{:#}`).
-fn chain(e: &dyn std::error::Error) -> String {
+pub(crate) fn chain(e: &dyn std::error::Error) -> String {
     let mut s = e.to_string();
     let mut next = e.source();
     while let Some(cause) = next {

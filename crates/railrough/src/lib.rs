@@ -9,6 +9,11 @@
 //! | wheel and rail roughness separated (Section 5) | [`separate`] | [`separate_file`] | [`SeparateReport`] |
 //! | several acceleration channels (left and right axle box) | | [`derive_channels_file`], [`identify_channels_file`], [`separate_channels_file`] | [`Channels`] |
 //! | a simulated recording | | [`simulate_file`] | [`SimulatedRecording`] |
+//! | what a model predicts (P2, \|H(f)\|, track resonances) | [`model_report`] | | [`ModelReport`] |
+//! | EN 15610 spectra of a direct measurement | | [`profile_file`] | [`ProfileReport`] |
+//! | ABA against a direct measurement, band by band | | [`compare_files`] | [`CompareReport`] |
+//! | contact stiffness / wheel mass fitted to a direct measurement | | [`calibrate_file`] | [`CalibrateReport`] |
+//! | every model-file key | [`KeysReport::new`] | | [`KeysReport`] |
 //!
 //! Each job takes a [`Model`] ([`load_model`], [`model_from_toml_str`],
 //! [`model_from_keys`]) and its options ([`DeriveOptions`], [`IdentifyOptions`],
@@ -77,12 +82,16 @@
 
 pub mod channels;
 mod derive;
+pub mod direct;
 pub mod error;
 #[cfg(feature = "plots")]
 pub mod figures;
 mod files;
 mod identify;
+mod identify_summary;
+mod keys;
 mod model;
+mod model_report;
 mod options;
 pub mod output;
 #[cfg(feature = "plots")]
@@ -95,6 +104,7 @@ mod separate;
 pub mod simulate;
 mod stream;
 pub mod table;
+mod text;
 
 pub use channels::{
     derive_channels_file, identify_channels_file, parse_channels, separate_channels_file,
@@ -104,13 +114,24 @@ pub use derive::{
     DeriveBand, DeriveModelReport, DeriveReport, DeriveSection, DeriveSettingsReport,
     TrackFileReport, TrackReport, VehicleReport, WheelSpectrumReport,
 };
+pub use direct::{
+    calibrate_file, compare_files, profile_file, CalibrateOptions, CalibrateReport, CompareOptions,
+    CompareReport, ProfileReport,
+};
 pub use error::{Error, Message};
 pub use files::{read_track_file, read_wheel_spectrum};
 pub use identify::{
     band_term_name, IdentifyModelReport, IdentifyReport, IdentifySection, IdentifySettingsReport,
     RoughnessReport, WindowReport,
 };
+pub use keys::{KeyReport, KeysReport};
 pub use model::{load_model, model_from_keys, model_from_toml_str};
+pub use model_report::{
+    model_report, LayeredTrackReport, ModelReport, ModelReportOptions, P2Report, P2Wavelengths,
+    ReceptancePeak, SeatResonances, TransferFeature, TransferTable,
+};
+#[cfg(feature = "plots")]
+pub use model_report::{write_transfer_csv, write_transfer_figure};
 pub use options::{ColumnsTable, DeriveOptions, IdentifyOptions, SeparateOptions};
 pub use recording::FaultReport;
 pub use report::{position_source, RecordingSummary};

@@ -4,18 +4,14 @@
 
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::model::load_model;
-use crate::commands::profile::{process_file, write_atomic};
+use crate::commands::profile::write_atomic;
 use crate::commands::{finite_f64, overlap_fraction, positive_f64, print_json, print_stdout};
 use crate::commands::{lib, Context};
 use anyhow::Context as _;
-use railrough::{DeriveOptions, DeriveReport};
+use railrough::{CalibrateOptions, DeriveOptions};
 use railrough_direct::{
-    calibrate, Calibration, CalibrationParameter, CalibrationSettings, DirectSettings,
-    SpectrumBand, SpectrumSection, SpikeSettings, CURVATURE_RADIUS_M,
+    CalibrationParameter, CalibrationSettings, DirectSettings, SpikeSettings, CURVATURE_RADIUS_M,
 };
-use railrough_dynamics::Model;
-use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 const AFTER_HELP: &str = "\
@@ -114,136 +110,43 @@ pub struct Args {
     pub json: bool,
 }
 
-#[derive(Debug, Serialize)]
-struct Report<'a> {
-    recording: String,
-    model: String,
-    direct: String,
-    out: String,
-    direct_offset_m: f64,
-    #[serde(flatten)]
-    calibration: &'a Calibration,
-}
-
-fn to_sections(d: &DeriveReport) -> Vec<SpectrumSection> {
-    d.sections
-        .iter()
-        .map(|s| SpectrumSection {
-            start_m: s.start_m,
-            end_m: s.end_m,
-            bands: s
-                .bands
-                .iter()
-                .map(|b| SpectrumBand {
-                    wavelength_m: b.wavelength_m,
-                    level_db: b.level_db,
-                })
-                .collect(),
-        })
-        .collect()
-}
-
 /// Runs `railrough calibrate`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let model = load_model(&args.input.model)?;
     let columns = args.input.columns()?;
-    let options = DeriveOptions {
-        speed: args.input.speed,
-        time_column: columns.time_column.clone(),
-        accel_column: columns.single_accel_column()?,
-        position_column: columns.position_column.clone(),
-        speed_column: columns.speed_column.clone(),
-        delimiter: columns.delimiter.map(|d| d.name().to_string()),
-        start: args.input.start,
-        segment_length: args.segment_length,
-        segments: args.segments,
-        overlap: args.overlap,
-        ..DeriveOptions::default()
+    let options = CalibrateOptions {
+        derive: DeriveOptions {
+            segment_length: args.segment_length,
+            segments: args.segments,
+            overlap: args.overlap,
+            ..columns.derive_options(&args.input, columns.single_accel_column()?)
+        },
+        direct: DirectSettings {
+            spike_removal: (!args.no_spike_removal).then(SpikeSettings::default),
+            curvature_radius_m: args.curvature.then_some(CURVATURE_RADIUS_M),
+            ..DirectSettings::default()
+        },
+        direct_offset_m: args.direct_offset,
+        calibration: CalibrationSettings {
+            parameters: args.fit.iter().map(|&p| p.into()).collect(),
+            max_factor: args.max_factor,
+            ..CalibrationSettings::default()
+        },
     };
-    let derive = |m: &Model| -> anyhow::Result<Vec<SpectrumSection>> {
-        let d = railrough::derive_file(&args.input.recording, m, &options).map_err(lib)?;
-        Ok(to_sections(&d))
-    };
-    let first = derive(&model)?;
-    let direct_settings = DirectSettings {
-        segment_length_m: args.segment_length,
-        segments: args.segments as usize,
-        overlap: args.overlap,
-        spike_removal: (!args.no_spike_removal).then(SpikeSettings::default),
-        curvature_radius_m: args.curvature.then_some(CURVATURE_RADIUS_M),
-        ..DirectSettings::default()
-    };
-    // The direct record cut into the ABA sections (in its own positions).
-    let start = first[0].start_m - args.direct_offset;
-    let (_, direct) = process_file(&args.direct, &direct_settings, Some(start))?;
-    let direct: Vec<SpectrumSection> = direct
-        .sections
-        .iter()
-        .map(|s| SpectrumSection {
-            start_m: s.start_m + args.direct_offset,
-            end_m: s.end_m + args.direct_offset,
-            bands: s
-                .bands
-                .iter()
-                .map(|b| SpectrumBand {
-                    wavelength_m: b.wavelength_m,
-                    level_db: b.level_db,
-                })
-                .collect(),
-        })
-        .collect();
-    ctx.progress(format_args!(
-        "calibrating {} on {} ABA and {} direct section(s)",
-        args.fit
-            .iter()
-            .map(|p| CalibrationParameter::from(*p).key())
-            .collect::<Vec<_>>()
-            .join(", "),
-        first.len(),
-        direct.len()
-    ));
-    let mut parameters: Vec<CalibrationParameter> = Vec::new();
-    for p in &args.fit {
-        let p = CalibrationParameter::from(*p);
-        if !parameters.contains(&p) {
-            parameters.push(p);
-        }
-    }
-    let settings = CalibrationSettings {
-        parameters,
-        max_factor: args.max_factor,
-        ..CalibrationSettings::default()
-    };
-    if settings.max_factor <= 1.0 {
-        anyhow::bail!(
-            "--max-factor {} must be greater than 1",
-            settings.max_factor
-        );
-    }
-    let c = calibrate(&model, &direct, &settings, |m| {
-        derive(m).map_err(|e| format!("{e:#}"))
-    })
-    .context("calibration failed")?;
-
-    let mut toml = String::new();
-    writeln!(
-        toml,
-        "# Calibrated against a direct measurement ({}) on the recording {}:",
-        args.direct.display(),
-        args.input.recording.display()
-    )?;
-    for p in &c.parameters {
-        writeln!(
-            toml,
-            "# {} {} -> {} (x{:.4}); RMS band difference {:.2} dB -> {:.2} dB",
-            p.key, p.initial, p.fitted, p.ratio, c.before.rms_db, c.after.rms_db
-        )?;
-    }
-    toml.push_str(&railrough_io::model_to_toml(&c.model));
-    write_atomic(&args.out, toml.as_bytes())
+    let mut r = railrough::calibrate_file(
+        &args.input.recording,
+        &args.input.model,
+        &model,
+        &args.direct,
+        &options,
+        &mut |line| ctx.progress(line),
+    )
+    .map_err(lib)?;
+    write_atomic(&args.out, r.model_file_text().as_bytes())
         .with_context(|| format!("cannot write --out {}", args.out.display()))?;
+    r.out = args.out.display().to_string();
     ctx.progress(format_args!("wrote {}", args.out.display()));
-    for p in &c.parameters {
+    for p in &r.calibration.parameters {
         if p.at_bound {
             ctx.progress(format_args!(
                 "warning: {} ended at the edge of the search range (x{:.3}); the value may \
@@ -253,41 +156,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         }
     }
     if args.json {
-        return print_json(&Report {
-            recording: args.input.recording.display().to_string(),
-            model: args.input.model.display().to_string(),
-            direct: args.direct.display().to_string(),
-            out: args.out.display().to_string(),
-            direct_offset_m: args.direct_offset,
-            calibration: &c,
-        });
+        return print_json(&r);
     }
-    let mut s = String::new();
-    for p in &c.parameters {
-        writeln!(
-            s,
-            "{}: {} -> {} (x{:.4}){}",
-            p.key,
-            p.initial,
-            p.fitted,
-            p.ratio,
-            if p.at_bound {
-                "  [at the search bound]"
-            } else {
-                ""
-            }
-        )?;
-    }
-    writeln!(
-        s,
-        "RMS band difference ABA - direct: {:.3} dB -> {:.3} dB (max {:.2} -> {:.2} dB, {} values, {} derivations)",
-        c.before.rms_db,
-        c.after.rms_db,
-        c.before.max_abs_db,
-        c.after.max_abs_db,
-        c.after.values,
-        c.evaluations
-    )?;
-    writeln!(s, "calibrated model: {}", args.out.display())?;
-    print_stdout(&s)
+    print_stdout(&r.summary_text())
 }

@@ -112,6 +112,25 @@ impl RecordingArgs {
 }
 
 impl ColumnArgs {
+    /// Derive options that read the recording as `input` and these columns say, the
+    /// acceleration from `accel_column`; every other option at its default.
+    pub fn derive_options(
+        &self,
+        input: &RecordingArgs,
+        accel_column: Option<String>,
+    ) -> railrough::DeriveOptions {
+        railrough::DeriveOptions {
+            speed: input.speed,
+            time_column: self.time_column.clone(),
+            accel_column,
+            position_column: self.position_column.clone(),
+            speed_column: self.speed_column.clone(),
+            delimiter: self.delimiter.map(|d| d.name().to_string()),
+            start: input.start,
+            ..railrough::DeriveOptions::default()
+        }
+    }
+
     /// The one acceleration column asked for, for the commands that take one channel.
     ///
     /// # Errors

@@ -4,14 +4,13 @@
 //! limit).
 
 use crate::commands::common_args::RecordingArgs;
-use crate::commands::report::{print_read_summary, write_summary};
+use crate::commands::report::print_read_summary;
 use crate::commands::{
     events, lib, model::load_model, overlap_fraction, positive_f64, print_channels, Context,
 };
 use anyhow::Context as _;
 use railrough::figures;
-use railrough::{DeriveBand, DeriveOptions, DeriveReport, DeriveSection, FaultReport};
-use std::fmt::Write as _;
+use railrough::DeriveOptions;
 use std::path::{Path, PathBuf};
 
 const AFTER_HELP: &str = "\
@@ -135,13 +134,6 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let model = load_model(&args.input.model)?;
     let columns = args.input.columns()?;
     let options = DeriveOptions {
-        speed: args.input.speed,
-        time_column: columns.time_column.clone(),
-        accel_column: None,
-        position_column: columns.position_column.clone(),
-        speed_column: columns.speed_column.clone(),
-        delimiter: columns.delimiter.map(|d| d.name().to_string()),
-        start: args.input.start,
         segment_length: args.segment_length,
         segments: args.segments,
         overlap: args.overlap,
@@ -149,6 +141,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         wheel_spectrum: args.wheel_spectrum.clone(),
         narrowband: args.narrowband,
         point_h: args.point_h,
+        ..columns.derive_options(&args.input, None)
     };
     let mut read = None;
     let mut d = railrough::derive_channels_file(
@@ -194,7 +187,7 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         }
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
-    print_channels(&d, args.json, |_, report| text_report(&args, report))
+    print_channels(&d, args.json, |_, report| Ok(report.summary_text()))
 }
 
 /// " (channel LABEL)" when several channels were derived, else nothing.
@@ -204,190 +197,4 @@ pub fn channel_suffix<R>(d: &railrough::Channels<R>, label: &str) -> String {
     } else {
         String::new()
     }
-}
-
-/// Number of bands above the limit, and the largest exceedance with its wavelength.
-fn exceedances(bands: &[DeriveBand]) -> (usize, Option<(f64, f64)>) {
-    let above = bands
-        .iter()
-        .filter(|b| b.exceedance_db.is_some_and(|e| e > 0.0))
-        .count();
-    let max = bands
-        .iter()
-        .filter_map(|b| b.exceedance_db.map(|e| (b.wavelength_m, e)))
-        .max_by(|a, b| a.1.total_cmp(&b.1));
-    (above, max)
-}
-
-fn fmt_opt(v: Option<f64>, width: usize, signed: bool) -> String {
-    match v {
-        Some(x) if signed => format!("{x:>+width$.2}"),
-        Some(x) => format!("{x:>width$.2}"),
-        None => format!("{:>width$}", "-"),
-    }
-}
-
-fn text_report(args: &Args, d: &DeriveReport) -> anyhow::Result<String> {
-    let mut s = String::new();
-    let st = &d.settings;
-    let faults: &[FaultReport] = &d.faults;
-    writeln!(
-        s,
-        "recording: {}   model: {}",
-        args.input.recording.display(),
-        args.input.model.display()
-    )?;
-    writeln!(
-        s,
-        "sections of {} x {} m segments at {:.0} % overlap ({:.2} m) from {:.2} m; \
-         levels in dB re 1 um, limit ISO 3095:2013",
-        st.segments,
-        st.segment_length_m,
-        st.overlap * 100.0,
-        st.section_length_m,
-        st.start_m
-    )?;
-    let mut summary = Vec::new();
-    for sec in &d.sections {
-        let wheel = sec.bands.iter().any(|b| b.combined_level_db.is_some());
-        writeln!(s)?;
-        writeln!(
-            s,
-            "section {}: {:.2}-{:.2} m, {:.2} m/s (segments {:.2}-{:.2} m/s), {}/{} segments, \
-             track: {} (k'_f = {:.4e} N/m^2, c'_f = {:.4e} N s/m^2)",
-            sec.index,
-            sec.start_m,
-            sec.end_m,
-            sec.speed_mps,
-            sec.speed_min_mps,
-            sec.speed_max_mps,
-            sec.segments_used,
-            st.segments,
-            sec.track_source,
-            sec.foundation_stiffness,
-            sec.foundation_damping
-        )?;
-        if wheel {
-            writeln!(
-                s,
-                "  {:>14}  {:>10}  {:>10}  {:>15}  {:>13}  {:>10}",
-                "wavelength (m)",
-                "level (dB)",
-                "limit (dB)",
-                "exceedance (dB)",
-                "combined (dB)",
-                "wheel (dB)"
-            )?;
-        } else {
-            writeln!(
-                s,
-                "  {:>14}  {:>10}  {:>10}  {:>15}",
-                "wavelength (m)", "level (dB)", "limit (dB)", "exceedance (dB)"
-            )?;
-        }
-        for b in &sec.bands {
-            let mark = if b.exceedance_db.is_some_and(|e| e > 0.0) {
-                " *"
-            } else {
-                "  "
-            };
-            write!(
-                s,
-                "  {:>14}  {:>10.2}  {}  {}{mark}",
-                b.wavelength_m,
-                b.level_db,
-                fmt_opt(b.limit_db, 10, false),
-                fmt_opt(b.exceedance_db, 15, true)
-            )?;
-            if let Some(combined) = b.combined_level_db {
-                write!(
-                    s,
-                    "  {:>13.2}  {}{}",
-                    combined,
-                    fmt_opt(b.wheel_level_db.flatten(), 10, false),
-                    if b.wheel_floored == Some(true) {
-                        " (wheel dominates: floor)"
-                    } else {
-                        ""
-                    }
-                )?;
-            }
-            if let Some(r) = b.sleeper_passing_removed_db {
-                write!(s, "  sleeper passing: {r:+.2} dB removed")?;
-            }
-            writeln!(s)?;
-        }
-        if let Some(sp) = sec
-            .sleeper_passing
-            .as_ref()
-            .filter(|sp| !sp.lines.is_empty())
-        {
-            let lines: Vec<String> = sp
-                .lines
-                .iter()
-                .map(|l| format!("{:.4} m", l.wavelength_m))
-                .collect();
-            writeln!(
-                s,
-                "  sleeper passing (spacing {} m): lines at {} subtracted",
-                sp.spacing_m,
-                lines.join(", ")
-            )?;
-        }
-        for e in &sec.segments_excluded {
-            writeln!(
-                s,
-                "  excluded segment {} ({:.2}-{:.2} m): {}",
-                e.index, e.start_m, e.end_m, e.reason
-            )?;
-        }
-        if let Some(nb) = &sec.narrowband {
-            writeln!(
-                s,
-                "  narrowband roughness PSD (before any wheel subtraction), line spacing {} cycles/m:",
-                nb.dk_cpm
-            )?;
-            writeln!(
-                s,
-                "  {:>14}  {:>22}",
-                "wavelength (m)", "PSD (m^2/(cycle/m))"
-            )?;
-            for (w, p) in nb.wavelength_m.iter().zip(&nb.psd) {
-                writeln!(s, "  {w:>14.6}  {p:>22.6e}")?;
-            }
-        }
-        summary.push(section_summary(sec, wheel));
-    }
-    write_summary(
-        &mut s,
-        &summary,
-        &d.skipped,
-        "faults in the recording (their segments are excluded):",
-        faults,
-    )?;
-    Ok(s)
-}
-
-fn section_summary(sec: &DeriveSection, wheel: bool) -> String {
-    let (above, max) = exceedances(&sec.bands);
-    let range = match (sec.bands.first(), sec.bands.last()) {
-        (Some(a), Some(b)) => format!("{} m to {} m", a.wavelength_m, b.wavelength_m),
-        _ => "none".into(),
-    };
-    let limit = match max {
-        Some((w, e)) if above > 0 => {
-            format!("{above} above the limit, largest {e:+.2} dB at {w} m")
-        }
-        Some((w, e)) => format!("none above the limit (closest {e:+.2} dB at {w} m)"),
-        None => "no band with a limit".into(),
-    };
-    format!(
-        "section {} ({:.2}-{:.2} m, {:.2} m/s): {} bands ({range}){}, {limit}",
-        sec.index,
-        sec.start_m,
-        sec.end_m,
-        sec.speed_mps,
-        sec.bands.len(),
-        if wheel { ", wheel subtracted" } else { "" }
-    )
 }

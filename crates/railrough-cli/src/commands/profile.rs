@@ -3,18 +3,10 @@
 //! for the same sections and bands as `derive`, against the ISO 3095:2013 limit.
 
 use crate::commands::{
-    finite_f64, overlap_fraction, positive_f64, print_json, print_stdout, Context,
+    finite_f64, lib, overlap_fraction, positive_f64, print_json, print_stdout, Context,
 };
 use anyhow::Context as _;
-use railrough::plot::{self, LineStyle, PlotSpec, Series};
-use railrough_direct::{
-    process_measurement, DirectResult, DirectSection, DirectSettings, MeasurementLine,
-    SpikeSettings, CURVATURE_RADIUS_M,
-};
-use railrough_io::{read_measurement, Measurement};
-use railrough_spectra::iso3095_2013_limit;
-use serde::Serialize;
-use std::fmt::Write as _;
+use railrough_direct::{DirectSettings, SpikeSettings, CURVATURE_RADIUS_M};
 use std::path::{Path, PathBuf};
 
 const AFTER_HELP: &str = "\
@@ -107,91 +99,21 @@ impl Args {
     }
 }
 
-/// The JSON document of `railrough profile --json`.
-#[derive(Debug, Serialize)]
-struct Report<'a> {
-    sections: &'a [DirectSection],
-    skipped: &'a [railrough_derive::SkippedSection],
-    processing: ProcessingJson<'a>,
-    quality: &'a railrough_direct::Quality,
-    measurement: MeasurementJson,
-    settings: SettingsJson,
-}
-
-#[derive(Debug, Serialize)]
-struct ProcessingJson<'a> {
-    spike_removal: bool,
-    /// The criteria used (SI: 1/m, m/m, m), when on.
-    spike_settings: Option<SpikeSettings>,
-    curvature: bool,
-    /// Wheel radius, m, when on.
-    curvature_radius_m: Option<f64>,
-    /// Per line: the spikes removed and the curvature processing's effect.
-    lines: &'a [railrough_direct::LineProcessing],
-}
-
-#[derive(Debug, Serialize)]
-struct MeasurementJson {
-    path: String,
-    samples: usize,
-    lines: Vec<String>,
-    /// Sample spacing, m.
-    dx_m: f64,
-    /// First position and end of the covered track (last position + one spacing), m.
-    first_position_m: f64,
-    covered_end_m: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct SettingsJson {
-    /// m
-    segment_length_m: f64,
-    segments: usize,
-    overlap: f64,
-    /// m
-    section_length_m: f64,
-    /// Start of the first section, m.
-    start_m: f64,
-    detrend: &'static str,
-    window: &'static str,
-    samples_per_wavelength: f64,
-}
-
-/// Reads a measurement file and runs the EN 15610 processing on it.
-pub fn process_file(
-    path: &Path,
-    settings: &DirectSettings,
-    start_m: Option<f64>,
-) -> anyhow::Result<(Measurement, DirectResult)> {
-    let what = || format!("cannot use measurement {}", path.display());
-    let m = read_measurement(path).with_context(what)?;
-    let lines: Vec<MeasurementLine> = m
-        .lines
-        .iter()
-        .map(|(name, v)| MeasurementLine {
-            name: name.clone(),
-            values_m: v.clone(),
-        })
-        .collect();
-    let r = process_measurement(m.first_position_m, m.dx_m, &lines, start_m, settings)
-        .with_context(what)?;
-    Ok((m, r))
-}
-
 /// Runs `railrough profile`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
-    let settings = args.settings();
-    let (m, r) = process_file(&args.measurement, &settings, args.start)?;
+    let r =
+        railrough::profile_file(&args.measurement, &args.settings(), args.start).map_err(lib)?;
+    let m = &r.measurement;
     ctx.progress(format_args!(
         "read {}: {} line(s) of {} samples every {:.4} mm from {:.3} m; {} section(s)",
-        args.measurement.display(),
+        m.path,
         m.lines.len(),
-        m.len(),
+        m.samples,
         m.dx_m * 1e3,
         m.first_position_m,
         r.sections.len()
     ));
-    for p in &r.processing {
+    for p in &r.processing.lines {
         if let Some(s) = &p.spikes {
             ctx.progress(format_args!(
                 "line {}: {} spike(s) removed ({} samples)",
@@ -205,184 +127,18 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         ctx.progress(format_args!("warning: {w}"));
     }
     if let Some(path) = &args.csv {
-        write_atomic(path, map_csv(&r.sections).as_bytes())
+        write_atomic(path, r.map_csv().as_bytes())
             .with_context(|| format!("cannot write --csv {}", path.display()))?;
         ctx.progress(format_args!("wrote {}", path.display()));
     }
     if let Some(dir) = &args.plot {
-        let n = write_plots(dir, &r.sections)?;
+        let n = r.write_figures(dir).map_err(lib)?;
         ctx.progress(format_args!("wrote {n} figure(s) to {}", dir.display()));
     }
-    let covered_end_m = m.first_position_m + m.len() as f64 * m.dx_m;
-    let start_m = args.start.unwrap_or(m.first_position_m);
     if args.json {
-        let report = Report {
-            sections: &r.sections,
-            skipped: &r.skipped,
-            processing: ProcessingJson {
-                spike_removal: settings.spike_removal.is_some(),
-                spike_settings: settings.spike_removal,
-                curvature: settings.curvature_radius_m.is_some(),
-                curvature_radius_m: settings.curvature_radius_m,
-                lines: &r.processing,
-            },
-            quality: &r.quality,
-            measurement: MeasurementJson {
-                path: args.measurement.display().to_string(),
-                samples: m.len(),
-                lines: m.lines.iter().map(|l| l.0.clone()).collect(),
-                dx_m: m.dx_m,
-                first_position_m: m.first_position_m,
-                covered_end_m,
-            },
-            settings: SettingsJson {
-                segment_length_m: settings.segment_length_m,
-                segments: settings.segments,
-                overlap: settings.overlap,
-                section_length_m: settings.sections().section_length_m(),
-                start_m,
-                detrend: "linear",
-                window: "hann",
-                samples_per_wavelength: settings.samples_per_wavelength,
-            },
-        };
-        return print_json(&report);
+        return print_json(&r);
     }
-    print_stdout(&text_report(&args, &m, &r)?)
-}
-
-fn text_report(args: &Args, m: &Measurement, r: &DirectResult) -> anyhow::Result<String> {
-    let mut s = String::new();
-    writeln!(
-        s,
-        "{}: {} line(s), {} samples every {:.4} mm; spike removal {}, curvature processing {}",
-        args.measurement.display(),
-        m.lines.len(),
-        m.len(),
-        m.dx_m * 1e3,
-        if r.settings.spike_removal.is_some() {
-            "on"
-        } else {
-            "off"
-        },
-        match r.settings.curvature_radius_m {
-            Some(radius) => format!("on (R = {radius} m)"),
-            None => "off".to_string(),
-        }
-    )?;
-    for sec in &r.sections {
-        writeln!(
-            s,
-            "\nsection {}: {:.2}-{:.2} m, {} segments, {} band(s) above the ISO 3095:2013 limit",
-            sec.index, sec.start_m, sec.end_m, sec.segments_used, sec.bands_above_limit
-        )?;
-        writeln!(
-            s,
-            "  {:>10}  {:>9}  {:>9}  {:>10}",
-            "band (m)", "L (dB)", "limit", "exceed."
-        )?;
-        for b in &sec.bands {
-            let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:+.1}"));
-            writeln!(
-                s,
-                "  {:>10}  {:>9.2}  {:>9}  {:>10}",
-                b.wavelength_m,
-                b.level_db,
-                opt(b.limit_db),
-                opt(b.exceedance_db)
-            )?;
-        }
-    }
-    for sk in &r.skipped {
-        writeln!(
-            s,
-            "\nskipped {:.2}-{:.2} m: {}",
-            sk.start_m, sk.end_m, sk.reason
-        )?;
-    }
-    for w in &r.quality.warnings {
-        writeln!(s, "warning: {w}")?;
-    }
-    Ok(s)
-}
-
-fn map_csv(sections: &[DirectSection]) -> String {
-    let mut s = String::from("start_m,end_m");
-    let Some(first) = sections.first() else {
-        s.push('\n');
-        return s;
-    };
-    for b in &first.bands {
-        s.push_str(&format!(",L_{}m", b.wavelength_m));
-    }
-    s.push('\n');
-    for sec in sections {
-        s.push_str(&format!("{},{}", sec.start_m, sec.end_m));
-        for b in &sec.bands {
-            s.push_str(&format!(",{:.3}", b.level_db));
-        }
-        s.push('\n');
-    }
-    s
-}
-
-fn write_plots(dir: &Path, sections: &[DirectSection]) -> anyhow::Result<usize> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create --plot folder {}", dir.display()))?;
-    let limit: Vec<(f64, f64)> = iso3095_2013_limit()
-        .iter()
-        .map(|(b, l)| (b.nominal_wavelength_m(), l))
-        .collect();
-    let mut n = 0;
-    for sec in sections {
-        let mut series = vec![Series {
-            name: "ISO 3095:2013 limit".into(),
-            points: limit.clone(),
-            style: LineStyle::Dashed,
-            colour: 6,
-        }];
-        if sec.lines.len() > 1 {
-            for (i, l) in sec.lines.iter().enumerate() {
-                series.push(Series {
-                    name: l.name.clone(),
-                    points: l
-                        .bands
-                        .iter()
-                        .map(|b| (b.wavelength_m, b.level_db))
-                        .collect(),
-                    style: LineStyle::Dashed,
-                    colour: 1 + i,
-                });
-            }
-        }
-        series.push(Series {
-            name: "direct measurement".into(),
-            points: sec
-                .bands
-                .iter()
-                .map(|b| (b.wavelength_m, b.level_db))
-                .collect(),
-            style: LineStyle::Solid,
-            colour: 0,
-        });
-        let spec = PlotSpec {
-            title: format!(
-                "Direct roughness, section {} ({:.1}-{:.1} m)",
-                sec.index, sec.start_m, sec.end_m
-            ),
-            x_label: "wavelength (m)".into(),
-            y_label: "roughness level (dB re 1 um)".into(),
-            log_x: true,
-            series,
-            markers: Vec::new(),
-        };
-        for ext in ["svg", "png"] {
-            let path = dir.join(format!("profile-section-{:03}.{ext}", sec.index));
-            plot_atomic(&path, |p| Ok(plot::wavelength_plot(p, &spec)?))?;
-            n += 1;
-        }
-    }
-    Ok(n)
+    print_stdout(&r.summary_text())
 }
 
 /// Writes `bytes` to `path` through the shared atomic output ([`railrough::output::write_file`]):
@@ -392,13 +148,4 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     Ok(railrough::output::write_file(path, "the output", |w| {
         w.write_all(bytes)
     })?)
-}
-
-/// Draws a figure with `draw`; the plot module writes every figure atomically (temporary
-/// file in the same folder, renamed when complete), so this only names the step.
-pub fn plot_atomic(
-    path: &Path,
-    draw: impl FnOnce(&Path) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
-    draw(path)
 }

@@ -3,12 +3,11 @@
 
 use crate::commands::common_args::RecordingArgs;
 use crate::commands::derive::channel_suffix;
-use crate::commands::report::{print_read_summary, write_summary};
+use crate::commands::report::print_read_summary;
 use crate::commands::{events, lib, model::load_model, positive_f64, print_channels, Context};
 use anyhow::Context as _;
 use railrough::figures;
-use railrough::{SeparateOptions, SeparateReport, WheelOutReport};
-use std::fmt::Write as _;
+use railrough::{SeparateOptions, WheelOutReport};
 use std::path::{Path, PathBuf};
 
 const AFTER_HELP: &str = "\
@@ -258,159 +257,8 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
             }
         }
     }
-    print_channels(&d, args.json, |_, report| text_report(&args, report))
-}
-
-fn fmt_opt(v: Option<f64>, width: usize) -> String {
-    match v {
-        Some(x) => format!("{x:>width$.2}"),
-        None => format!("{:>width$}", "-"),
-    }
-}
-
-fn text_report(args: &Args, d: &SeparateReport) -> anyhow::Result<String> {
-    let mut s = String::new();
-    let st = &d.settings;
-    writeln!(
-        s,
-        "recording: {}   model: {}",
-        args.input.recording.display(),
-        args.input.model.display()
-    )?;
-    writeln!(
-        s,
-        "sections of {} revolutions (nominal circumference {:.4} m, wheel diameter from the {}), \
-         {:.2} m each from {:.2} m; spectra over {} x {} m segments ({:.2} m); levels in dB re \
-         1 um{}",
-        st.revolutions,
-        st.nominal_circumference_m,
-        st.wheel_diameter_source,
-        st.section_length_m,
-        st.start_m,
-        st.segments,
-        st.segment_length_m,
-        st.spectrum_length_m,
-        if st.leak_correction {
-            ", corrected for the comb leak"
-        } else {
-            ", uncorrected"
-        }
-    )?;
-    let mut summary = Vec::new();
-    for sec in &d.sections {
-        let c = &sec.circumference;
-        writeln!(s)?;
-        writeln!(
-            s,
-            "section {}: {:.2}-{:.2} m (spectra to {:.2} m), {:.2} m/s, {} points per revolution",
-            sec.index,
-            sec.start_m,
-            sec.end_m,
-            sec.psd_end_m,
-            sec.speed_mps,
-            sec.samples_per_revolution
-        )?;
-        writeln!(
-            s,
-            "  circumference: nominal {:.5} m, estimated {}, used {:.5} m ({})",
-            c.nominal_m,
-            c.estimated_m
-                .map_or("-".to_string(), |e| format!("{e:.5} m")),
-            c.used_m,
-            c.decision
-        )?;
-        writeln!(
-            s,
-            "  {:>14}  {:>9}  {:>9}  {:>9}  {:>9}  {:>9}  {:>13}",
-            "wavelength (m)", "rail", "wheel", "combined", "rail PSD", "limit", "nonsync-rail"
-        )?;
-        for i in 0..sec.rail.bands.len() {
-            let r = &sec.rail.bands[i];
-            let cr = &sec.comb_rejection[i];
-            writeln!(
-                s,
-                "  {:>14}  {:>9.2}  {:>9.2}  {:>9.2}  {:>9.2}  {}  {:>13.1}{}",
-                r.wavelength_m,
-                r.level_db,
-                sec.wheel.bands[i].level_db,
-                sec.combined.bands[i].level_db,
-                sec.rail_psd_subtraction.bands[i].level_db,
-                fmt_opt(r.limit_db, 9),
-                cr.nonsync_minus_rail_db,
-                if cr.leak_warning { " !" } else { "" }
-            )?;
-        }
-        if !sec.wheel.floored_m.is_empty() {
-            writeln!(
-                s,
-                "  wheel not measurable (mostly rail leak; level is an upper bound) in the \
-                 {} m band(s)",
-                metres_list(&sec.wheel.floored_m)
-            )?;
-        }
-        let flagged = &sec.leak_warnings_m;
-        if !flagged.is_empty() {
-            writeln!(
-                s,
-                "  ! rail content close to a wheel harmonic was probably taken for wheel \
-                 roughness in the {} m band(s): the rail levels there are low",
-                metres_list(flagged)
-            )?;
-        }
-        if let (true, Some(nb)) = (args.narrowband, &sec.narrowband) {
-            writeln!(
-                s,
-                "  narrowband roughness PSDs (as derived), line spacing {} cycles/m, m^2/(cycle/m):",
-                nb.dk_cpm
-            )?;
-            writeln!(
-                s,
-                "  {:>14}  {:>12}  {:>12}  {:>12}  {:>12}",
-                "wavelength (m)", "rail", "wheel", "combined", "rail PSD"
-            )?;
-            for j in 0..nb.wavelength_m.len() {
-                writeln!(
-                    s,
-                    "  {:>14.6}  {:>12.4e}  {:>12.4e}  {:>12.4e}  {:>12.4e}",
-                    nb.wavelength_m[j],
-                    nb.rail[j],
-                    nb.wheel[j],
-                    nb.combined[j],
-                    nb.rail_psd_subtraction[j]
-                )?;
-            }
-        }
-        let line = format!(
-            "section {} ({:.2}-{:.2} m): circumference {:.5} m ({}), {} bands, {} flagged",
-            sec.index,
-            sec.start_m,
-            sec.end_m,
-            c.used_m,
-            if c.used_estimate {
-                "estimated"
-            } else {
-                "nominal"
-            },
-            sec.rail.bands.len(),
-            flagged.len()
-        );
-        summary.push(line);
-    }
-    write_summary(
-        &mut s,
-        &summary,
-        &d.skipped,
-        "faults in the recording (their sections are skipped):",
-        &d.faults,
-    )?;
-    Ok(s)
-}
-
-/// Wavelengths for a text line: `0.8, 0.63`.
-fn metres_list(wavelengths_m: &[f64]) -> String {
-    wavelengths_m
-        .iter()
-        .map(|w| format!("{w}"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    let model_name = args.input.model.display().to_string();
+    print_channels(&d, args.json, |_, report| {
+        Ok(report.summary_text(&model_name))
+    })
 }

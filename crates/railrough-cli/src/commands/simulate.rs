@@ -9,10 +9,10 @@ use crate::commands::{lib, print_json, Context};
 use anyhow::{bail, Context as _};
 use railrough::output::OutputFile;
 use railrough::simulate::config::Source;
-use railrough::simulate::roughness::{Built, ProfileReport};
-use railrough::simulate::speed_text;
-use railrough_io::{write_profile_to, write_recording};
-use std::path::{Path, PathBuf};
+use railrough::simulate::roughness::Built;
+use railrough::simulate::{profile_paths, speed_text};
+use railrough_io::write_recording;
+use std::path::PathBuf;
 
 /// The simulation file's schema, shown after `railrough simulate --help`.
 const SCHEMA_HELP: &str = "\
@@ -101,12 +101,7 @@ pub struct Args {
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let plan = railrough::plan_simulation(&args.config).map_err(lib)?;
     let cfg = &plan.config;
-    let profile_paths = args.roughness_out.as_deref().map(|prefix| {
-        (
-            with_suffix(prefix, "-rail.csv"),
-            with_suffix(prefix, "-wheel.csv"),
-        )
-    });
+    let profile_paths = args.roughness_out.as_deref().map(profile_paths);
     // Outputs never replace an input, nor each other; they are created (as temporary
     // files) now, so that an unwritable path fails before the long simulation.
     let mut outputs = None;
@@ -150,8 +145,8 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         speed_text(report.speed_min_mps, report.speed_max_mps),
         report.sample_rate_hz,
         report.samples,
-        describe(&plan.rail.report),
-        describe(&plan.wheel.report),
+        plan.rail.report.describe(),
+        plan.wheel.report.describe(),
     ));
     if args.dry_run {
         ctx.progress("dry run: nothing simulated or written");
@@ -207,49 +202,10 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn describe(r: &ProfileReport) -> String {
-    let mut s = match (r.source, r.shortest_band_m) {
-        ("none", _) => "none".to_string(),
-        ("file", _) => format!(
-            "{} ({} samples at {:.4} mm)",
-            r.file.as_deref().unwrap_or("file"),
-            r.samples,
-            r.dx_m * 1e3
-        ),
-        (name, Some(short)) => format!(
-            "{name} {:+} dB, {} m to {} m bands at {:.4} mm",
-            r.offset_db.unwrap_or(0.0),
-            r.longest_band_m.unwrap_or(f64::NAN),
-            short,
-            r.dx_m * 1e3
-        ),
-        (name, None) => name.to_string(),
-    };
-    if !r.corrugation.is_empty() {
-        s.push_str(&format!(
-            " + {} corrugation component(s)",
-            r.corrugation.len()
-        ));
-    }
-    if r.rms_m > 0.0 {
-        s.push_str(&format!(", rms {:.3} um", r.rms_m * 1e6));
-    }
-    s
-}
-
-/// `PREFIX` + `suffix`, keeping the prefix's folder.
-fn with_suffix(prefix: &Path, suffix: &str) -> PathBuf {
-    let mut s = prefix.as_os_str().to_os_string();
-    s.push(suffix);
-    PathBuf::from(s)
-}
-
 fn write_profile(mut file: OutputFile, built: &Built) -> anyhow::Result<()> {
-    let p = &built.profile;
-    let positions: Vec<f64> = (0..p.len())
-        .map(|i| built.start_m + p.position_m(i))
-        .collect();
-    write_profile_to(&mut file.writer(), &positions, &p.values_m)
+    built
+        .write_csv(&mut file.writer())
+        .map_err(lib)
         .context("cannot write --roughness-out")?;
     Ok(file.commit()?)
 }

@@ -4,6 +4,9 @@
 
 pub mod config;
 pub mod roughness;
+mod summary;
+
+pub use summary::profile_paths;
 
 use crate::error::{Error, Message};
 use railrough_dynamics::{simulate, simulate_track, Contact, SpeedProfile};

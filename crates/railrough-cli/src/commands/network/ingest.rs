@@ -1,15 +1,11 @@
 //! `railrough ingest`: derive a run on the line's section grid and write it to the store.
 
+use super::read_alignment;
 use crate::commands::{
     finite_f64, model::load_model, overlap_fraction, positive_f64, print_json, Context,
 };
-use anyhow::Context as _;
 use railrough_derive::DeriveSettings;
-use railrough_store::{
-    derive_on_grid, place_recording, rows_for_run, Alignment, Direction, Placement, RunMeta,
-    SectionGrid, Store, DEFAULT_STORE,
-};
-use serde::Serialize;
+use railrough_store::{Direction, IngestSettings, Placement, RunMeta, Store, DEFAULT_STORE};
 use std::path::PathBuf;
 
 const AFTER_HELP: &str = "\
@@ -105,32 +101,6 @@ pub struct Args {
     pub json: bool,
 }
 
-#[derive(Debug, Serialize)]
-struct Summary {
-    run_id: String,
-    line: String,
-    date: String,
-    file: String,
-    direction: &'static str,
-    chainage_source: String,
-    /// Chainage covered by derived sections, m.
-    start_m: f64,
-    end_m: f64,
-    sections: usize,
-    rows: usize,
-    skipped: Vec<SkippedJson>,
-    faults: usize,
-    /// Whether the run replaced a stored copy.
-    replaced: bool,
-}
-
-#[derive(Debug, Serialize)]
-struct SkippedJson {
-    start_m: f64,
-    end_m: f64,
-    reason: String,
-}
-
 /// Runs `railrough ingest`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let model = load_model(&args.model)?;
@@ -140,102 +110,41 @@ pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
         .map(Direction::parse)
         .transpose()?;
     let alignment = match &args.alignment {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read --alignment {}", p.display()))?;
-            Some(
-                Alignment::from_geojson(&text, args.chainage_start)
-                    .with_context(|| format!("--alignment {}", p.display()))?,
-            )
-        }
+        Some(p) => Some(read_alignment(p, args.chainage_start)?),
         None => None,
     };
-    let placement = Placement {
-        chainage_start_m: args.chainage_start,
-        direction,
-        alignment,
-        speed_mps: args.speed,
+    let settings = IngestSettings {
+        placement: Placement {
+            chainage_start_m: args.chainage_start,
+            direction,
+            alignment,
+            speed_mps: args.speed,
+        },
+        derive: DeriveSettings {
+            segment_length_m: args.segment_length,
+            segments: args.segments as usize,
+            overlap: args.overlap,
+            keep_narrowband: false,
+            ..DeriveSettings::default()
+        },
+        grid_origin_m: args.grid_origin,
+        meta: RunMeta {
+            run_id: args.run_id.clone(),
+            line: args.line.clone(),
+            date: args.date.clone(),
+            time: args.time.clone(),
+            track: args.track.clone(),
+            vehicle: args.vehicle.clone(),
+            channel: args.channel.clone(),
+            recording: args.recording.display().to_string(),
+        },
     };
-    let settings = DeriveSettings {
-        segment_length_m: args.segment_length,
-        segments: args.segments as usize,
-        overlap: args.overlap,
-        keep_narrowband: false,
-        ..DeriveSettings::default()
-    };
-    let grid = SectionGrid {
-        origin_m: args.grid_origin,
-        length_m: settings.section_length_m(),
-    };
-    let meta = RunMeta {
-        run_id: args.run_id.clone(),
-        line: args.line.clone(),
-        date: args.date.clone(),
-        time: args.time.clone(),
-        track: args.track.clone(),
-        vehicle: args.vehicle.clone(),
-        channel: args.channel.clone(),
-        recording: args.recording.display().to_string(),
-    };
-    // Check the metadata before the (long) derivation.
-    railrough_store::store::parse_timestamp(&meta.date, meta.time.as_deref())?;
-    if meta.run_id.trim().is_empty() || meta.line.trim().is_empty() {
-        anyhow::bail!("--run-id and --line must not be empty");
-    }
-    let rec_ctx = || format!("cannot ingest {}", args.recording.display());
-    let placed = place_recording(&args.recording, &placement).with_context(rec_ctx)?;
-    let (c_first, c_last) = (
-        placed.chainage_m[0],
-        placed.chainage_m[placed.chainage_m.len() - 1],
-    );
-    ctx.progress(format_args!(
-        "placed {} samples at {} Hz from chainage {:.2} m to {:.2} m ({})",
-        placed.time_s.len(),
-        placed.sample_rate_hz,
-        c_first,
-        c_last,
-        placed.source.describe()
-    ));
-    let derived = derive_on_grid(&placed, model, &settings, &grid).with_context(rec_ctx)?;
-    let rows = rows_for_run(&meta, &placed, &derived, grid.length_m)?;
     let store = Store::new(&args.store);
-    let existed = store
-        .read_line(&args.line)
-        .map(|r| r.iter().any(|x| x.run_id == args.run_id))
-        .unwrap_or(false);
-    let file = store.write_run(&rows)?;
-    ctx.progress(format_args!(
-        "{} run {}: {} section(s), {} row(s) in {}",
-        if existed { "replaced" } else { "stored" },
-        args.run_id,
-        derived.sections.len(),
-        rows.len(),
-        file.display()
-    ));
+    let report = railrough_store::ingest(&store, &args.recording, model, &settings, &mut |line| {
+        ctx.progress(line)
+    })?;
     if args.json {
-        print_json(&Summary {
-            run_id: args.run_id,
-            line: args.line,
-            date: args.date,
-            file: file.display().to_string(),
-            direction: placed.direction.name(),
-            chainage_source: placed.source.describe(),
-            start_m: derived.sections.first().map_or(f64::NAN, |s| s.start_m),
-            end_m: derived.sections.last().map_or(f64::NAN, |s| s.end_m),
-            sections: derived.sections.len(),
-            rows: rows.len(),
-            skipped: derived
-                .skipped
-                .iter()
-                .map(|(a, b, r)| SkippedJson {
-                    start_m: *a,
-                    end_m: *b,
-                    reason: r.clone(),
-                })
-                .collect(),
-            faults: derived.faults,
-            replaced: existed,
-        })?;
+        print_json(&report)?;
     }
     Ok(())
 }

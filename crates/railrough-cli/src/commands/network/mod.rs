@@ -7,8 +7,9 @@ pub mod report;
 pub mod trend;
 
 use crate::commands::finite_f64;
-use railrough_store::{analysis::LineData, Store, DEFAULT_STORE};
-use std::path::PathBuf;
+use anyhow::Context as _;
+use railrough_store::{analysis::LineData, Alignment, Store, DEFAULT_STORE};
+use std::path::{Path, PathBuf};
 
 /// Options every query command takes: the store and the line.
 #[derive(Debug, clap::Args)]
@@ -23,24 +24,9 @@ pub struct StoreArgs {
 }
 
 impl StoreArgs {
-    /// The line's rows, organised; an error naming the lines there are when it has none.
+    /// The line's runs, organised; an error naming the lines there are when it has none.
     pub fn load(&self) -> anyhow::Result<LineData> {
-        let store = Store::new(&self.store);
-        let rows = store.read_line(&self.line)?;
-        if rows.is_empty() {
-            let lines = store.lines()?;
-            anyhow::bail!(
-                "the store {} holds no runs of line '{}' (lines there: {})",
-                self.store.display(),
-                self.line,
-                if lines.is_empty() {
-                    "none".to_string()
-                } else {
-                    lines.join(", ")
-                }
-            );
-        }
-        Ok(LineData::new(&rows)?)
+        Ok(Store::new(&self.store).load_line(&self.line)?)
     }
 }
 
@@ -71,7 +57,10 @@ pub struct PlanArgs {
 impl PlanArgs {
     pub fn settings(&self) -> anyhow::Result<railrough_store::PlanSettings> {
         let curve = match &self.limit_curve {
-            Some(p) => Some(read_curve(p)?),
+            Some(p) => Some(
+                railrough_store::read_limit_curve(p)
+                    .with_context(|| format!("cannot read --limit-curve {}", p.display()))?,
+            ),
             None => None,
         };
         let s = railrough_store::PlanSettings {
@@ -83,39 +72,20 @@ impl PlanArgs {
         s.validate()?;
         Ok(s)
     }
+
+    /// The limit judged against: "ISO 3095:2013" or the --limit-curve file.
+    pub fn limit_name(&self) -> String {
+        self.limit_curve
+            .as_ref()
+            .map_or("ISO 3095:2013".into(), |p| p.display().to_string())
+    }
 }
 
-fn read_curve(path: &std::path::Path) -> anyhow::Result<Vec<(f64, f64)>> {
-    use anyhow::Context as _;
-    let ctx = || format!("cannot read --limit-curve {}", path.display());
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .with_context(ctx)?;
-    let h = rdr.headers().with_context(ctx)?.clone();
-    let iw = h.iter().position(|x| x == "wavelength_m");
-    let il = h.iter().position(|x| x == "level_db");
-    let (Some(iw), Some(il)) = (iw, il) else {
-        anyhow::bail!("{}: needs columns wavelength_m and level_db", ctx());
-    };
-    let mut out = Vec::new();
-    for (i, r) in rdr.records().enumerate() {
-        let r = r.with_context(ctx)?;
-        let num = |k: usize| -> anyhow::Result<f64> {
-            let c = r.get(k).unwrap_or("");
-            c.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .with_context(|| format!("{}: row {}: '{c}' is not a finite number", ctx(), i + 1))
-        };
-        let w = num(iw)?;
-        if w <= 0.0 {
-            anyhow::bail!("{}: row {}: wavelength {w} m is not > 0", ctx(), i + 1);
-        }
-        out.push((w, num(il)?));
-    }
-    if out.is_empty() {
-        anyhow::bail!("{}: no rows", ctx());
-    }
-    Ok(out)
+/// Reads the line's centreline (--alignment, a GeoJSON LineString) whose first point is at
+/// `chainage_start_m` (else its property chainage_start_m, else 0 m).
+pub fn read_alignment(path: &Path, chainage_start_m: Option<f64>) -> anyhow::Result<Alignment> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read --alignment {}", path.display()))?;
+    Alignment::from_geojson(&text, chainage_start_m)
+        .with_context(|| format!("--alignment {}", path.display()))
 }

@@ -1,10 +1,9 @@
 //! `railrough plan`: the grinding plan from the store.
 
-use super::{PlanArgs, StoreArgs};
+use super::{read_alignment, PlanArgs, StoreArgs};
 use crate::commands::{print_json, print_stdout, Context};
-use railrough_store::{plan, PlanSettings, Stretch};
-use serde::Serialize;
-use std::fmt::Write as _;
+use anyhow::Context as _;
+use railrough_store::PlanReport;
 
 /// Options of `railrough plan`.
 #[derive(Debug, clap::Args)]
@@ -34,90 +33,28 @@ pub struct Args {
     pub chainage_start: Option<f64>,
 }
 
-#[derive(Debug, Serialize)]
-struct PlanJson<'a> {
-    line: &'a str,
-    settings: &'a PlanSettings,
-    /// The limit judged against: "ISO 3095:2013" or the --limit-curve file.
-    limit: String,
-    /// Ranked worst first (worst exceedance x length).
-    stretches: &'a [Stretch],
-}
-
 /// Runs `railrough plan`.
 pub fn run(args: Args, ctx: &Context) -> anyhow::Result<()> {
     let data = args.store.load()?;
     let settings = args.plan.settings()?;
-    let stretches = plan(&data, &settings)?;
+    let report = PlanReport::new(&args.store.line, &data, &settings, args.plan.limit_name())?;
     ctx.progress(format_args!(
         "{} run(s), {} section(s): {} stretch(es) above the limit by more than {} dB",
         data.runs.len(),
         data.sections.len(),
-        stretches.len(),
+        report.stretches.len(),
         settings.threshold_db
     ));
-    let limit = args
-        .plan
-        .limit_curve
-        .as_ref()
-        .map_or("ISO 3095:2013".into(), |p| p.display().to_string());
     if let (Some(out), Some(al)) = (&args.geojson, &args.alignment) {
-        use anyhow::Context as _;
-        let text = std::fs::read_to_string(al)
-            .with_context(|| format!("cannot read --alignment {}", al.display()))?;
-        let alignment = railrough_store::Alignment::from_geojson(&text, args.chainage_start)
-            .with_context(|| format!("--alignment {}", al.display()))?;
+        let alignment = read_alignment(al, args.chainage_start)?;
         // Vertices every 5 m follow a curved alignment closely enough for a map.
-        let doc = railrough_store::analysis::stretches_geojson(&alignment, &stretches, 5.0);
+        let doc = railrough_store::analysis::stretches_geojson(&alignment, &report.stretches, 5.0);
         std::fs::write(out, serde_json::to_string_pretty(&doc)?)
             .with_context(|| format!("cannot write --geojson {}", out.display()))?;
         ctx.progress(format_args!("wrote {}", out.display()));
     }
     if args.json {
-        return print_json(&PlanJson {
-            line: &args.store.line,
-            settings: &settings,
-            limit,
-            stretches: &stretches,
-        });
+        return print_json(&report);
     }
-    let mut s = String::new();
-    writeln!(
-        s,
-        "grinding plan, line {}: bands {} m to {} m more than {} dB above {limit}",
-        args.store.line,
-        settings.min_wavelength_m,
-        settings.max_wavelength_m,
-        settings.threshold_db
-    )?;
-    writeln!(
-        s,
-        "{:>4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>12} {:>8}",
-        "rank",
-        "start (m)",
-        "end (m)",
-        "length (m)",
-        "worst (m)",
-        "exc (dB)",
-        "score (dB m)",
-        "agree"
-    )?;
-    for (i, t) in stretches.iter().enumerate() {
-        writeln!(
-            s,
-            "{:>4} {:>10.1} {:>10.1} {:>10.1} {:>10} {:>10.2} {:>12.1} {:>8}",
-            i + 1,
-            t.start_m,
-            t.end_m,
-            t.length_m,
-            t.worst_wavelength_m,
-            t.worst_exceedance_db,
-            t.score_db_m,
-            format!("{}/{}", t.runs_agree, t.latest_runs)
-        )?;
-    }
-    if stretches.is_empty() {
-        writeln!(s, "no stretch exceeds the threshold")?;
-    }
-    print_stdout(&s)
+    print_stdout(&report.summary_text())
 }
