@@ -436,6 +436,10 @@ pub fn write_transfer_csv(
     })
 }
 
+/// One of the magnitudes (bay mean, minimum, maximum) of a figure row, (m/s^2)/m.
+#[cfg(feature = "plots")]
+type Pick = fn(&(f64, f64, f64)) -> f64;
+
 /// Draws |H| in dB re 1 (m/s^2)/m against frequency in Hz (log axis) from `from_hz` to
 /// `to_hz`, with the P2 |H| peak marked and on the discrete track the bay average with its
 /// minimum and maximum; SVG, or PNG when `path` ends in `.png`.
@@ -453,9 +457,8 @@ pub fn write_transfer_figure(
     let p = p2(model).context("cannot locate the P2 resonance")?;
     let discrete = is_bay_averaged(model);
     let rows = figure_rows(model, from_hz, to_hz);
-    let level = |pick: fn(&(f64, f64, f64)) -> f64| -> Vec<(f64, f64)> {
-        rows.iter().map(|(f, m)| (*f, db(pick(m)))).collect()
-    };
+    let level =
+        |pick: Pick| -> Vec<(f64, f64)> { rows.iter().map(|(f, m)| (*f, db(pick(m)))).collect() };
     let mut series = vec![Series {
         name: if discrete {
             "|H(f)|, bay average".into()
@@ -467,7 +470,7 @@ pub fn write_transfer_figure(
         colour: 0,
     }];
     if discrete {
-        let bay: [(&str, fn(&(f64, f64, f64)) -> f64, usize); 2] =
+        let bay: [(&str, Pick, usize); 2] =
             [("min over bay", |m| m.1, 1), ("max over bay", |m| m.2, 2)];
         for (name, pick, colour) in bay {
             series.push(Series {

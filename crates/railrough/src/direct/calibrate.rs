@@ -80,7 +80,7 @@ pub fn calibrate_file(
         )?))
     };
     let first = derive(model)?;
-    let mut direct_settings = options.direct.clone();
+    let mut direct_settings = options.direct;
     direct_settings.segment_length_m = options.derive.segment_length;
     direct_settings.segments = options.derive.segments as usize;
     direct_settings.overlap = options.derive.overlap;
