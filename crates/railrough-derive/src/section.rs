@@ -511,7 +511,9 @@ impl Deriver {
                     // each periodogram line takes its slope from, so segments whose lines
                     // map alike (all of them at constant speed) share one evaluation.
                     let last = alpha.len().saturating_sub(1).max(1);
-                    let mut cache: HashMap<(usize, Vec<usize>), Vec<f64>> = HashMap::new();
+                    // A section has one or a few such classes: a linear search comparing
+                    // the line lists costs less than hashing them.
+                    let mut cache: Vec<((usize, Vec<usize>), Vec<f64>)> = Vec::new();
                     for (v, n, p) in &raw {
                         let df = fs / *n as f64;
                         let kernel = self
@@ -521,20 +523,28 @@ impl Deriver {
                         let lines: Vec<usize> = (1..=*n / 2)
                             .map(|k| slope_line(k, df, *v, dk, last))
                             .collect();
-                        let inv = cache.entry((*n, lines)).or_insert_with(|| {
-                            let moments = shared_moments(
-                                MomentKey {
-                                    model: *model,
-                                    table_top_bits: table_top.map(f64::to_bits),
-                                    n: *n,
-                                    df_bits: df.to_bits(),
-                                },
-                                || KernelMoments::new(*n, kernel, kernel_grid(h2, *n, df)),
-                            );
-                            shape_corrected_inverse_h2_tabulated(
-                                &moments, *n, df, *v, kernel, &alpha, dk,
-                            )
-                        });
+                        let found = cache
+                            .iter()
+                            .position(|(key, _)| key.0 == *n && key.1 == lines);
+                        let at = found.unwrap_or(cache.len());
+                        if found.is_none() {
+                            let inv = {
+                                let moments = shared_moments(
+                                    MomentKey {
+                                        model: *model,
+                                        table_top_bits: table_top.map(f64::to_bits),
+                                        n: *n,
+                                        df_bits: df.to_bits(),
+                                    },
+                                    || KernelMoments::new(*n, kernel, kernel_grid(h2, *n, df)),
+                                );
+                                shape_corrected_inverse_h2_tabulated(
+                                    &moments, *n, df, *v, kernel, &alpha, dk,
+                                )
+                            };
+                            cache.push(((*n, lines), inv));
+                        }
+                        let inv = &cache[at].1;
                         self.seg_psd.clear();
                         self.seg_psd
                             .extend(p.iter().zip(inv.iter()).map(|(s, g)| s * v * g));
@@ -932,7 +942,16 @@ fn shape_corrected_inverse_h2_tabulated(
 /// The line of the common grid (spacing `dk`, lines 1..=`last`) whose log-slope shapes
 /// periodogram line `k` of a segment with line spacing `df` Hz at speed `v` m/s.
 fn slope_line(k: usize, df: f64, v: f64, dk: f64, last: usize) -> usize {
-    (k as f64 * df / v / dk).round().clamp(1.0, last as f64) as usize
+    let pos = k as f64 * df / v / dk;
+    // `pos.round()` for 0 <= pos < 2^52 (k, df, v and dk are positive) without the library
+    // call `round` compiles to on the baseline x86-64 target, which cost more than the rest
+    // of this per-line function: truncation through an integer and the fraction are exact.
+    if !(pos < 4.5e15) {
+        return pos.round().clamp(1.0, last as f64) as usize;
+    }
+    let whole = pos as u64;
+    let rounded = whole + u64::from(pos - whole as f64 >= 0.5);
+    (rounded as usize).clamp(1, last)
 }
 
 /// Track length covered by the excluded segments, counting overlaps once.

@@ -63,6 +63,38 @@ struct Unlisted {
     length_m: f64,
 }
 
+/// Derivers kept from one chunk's sections to the next: each holds FFT plans, windows and
+/// 1/|H|^2 tables that cost more to build than a section costs to derive, and a chunk
+/// completes about one section.
+#[derive(Default)]
+struct DeriverPool(std::sync::Mutex<Vec<Deriver>>);
+
+/// A deriver taken from the pool (or a new one), given back when dropped.
+struct Pooled<'p> {
+    deriver: Deriver,
+    pool: &'p DeriverPool,
+}
+
+impl<'p> Pooled<'p> {
+    fn take(pool: &'p DeriverPool) -> Pooled<'p> {
+        let deriver = pool
+            .0
+            .lock()
+            .ok()
+            .and_then(|mut v| v.pop())
+            .unwrap_or_default();
+        Pooled { deriver, pool }
+    }
+}
+
+impl Drop for Pooled<'_> {
+    fn drop(&mut self) {
+        if let Ok(mut v) = self.pool.0.lock() {
+            v.push(std::mem::take(&mut self.deriver));
+        }
+    }
+}
+
 /// Incremental processing of consecutive sections of `section_len_m` over a recording
 /// delivered in chunks.
 pub struct SectionStream<'a, T> {
@@ -93,6 +125,7 @@ pub struct SectionStream<'a, T> {
     peak_buffered: usize,
     /// (segment length m, fewest samples): checked on the first samples' spacing.
     min_segment: Option<(f64, usize)>,
+    derivers: DeriverPool,
 }
 
 impl<'a, T: Send> SectionStream<'a, T> {
@@ -129,6 +162,7 @@ impl<'a, T: Send> SectionStream<'a, T> {
             unlisted: None,
             peak_buffered: 0,
             min_segment: None,
+            derivers: DeriverPool::default(),
         }
     }
 
@@ -309,13 +343,18 @@ impl<'a, T: Send> SectionStream<'a, T> {
         let local_bad: Vec<BadRange> = relative_bad(&self.bad, self.base, self.time.len());
         let job = &self.job;
         let margin = self.margin_m;
+        let pool = &self.derivers;
         let outcomes: Vec<Result<T, SkippedSection>> = spans
             .par_iter()
-            .map_init(Deriver::new, |d, span| {
-                let (offset, data) = samples.between(span.start_m - margin, span.end_m + margin);
-                let bad = relative_bad(&local_bad, offset, data.position_m.len());
-                job(d, span, &data, &bad)
-            })
+            .map_init(
+                || Pooled::take(pool),
+                |d, span| {
+                    let (offset, data) =
+                        samples.between(span.start_m - margin, span.end_m + margin);
+                    let bad = relative_bad(&local_bad, offset, data.position_m.len());
+                    job(&mut d.deriver, span, &data, &bad)
+                },
+            )
             .collect();
         let mut outcomes = outcomes.into_iter();
         let mut n = 0;

@@ -10,7 +10,9 @@
 use std::io::Read;
 
 use crate::error::{IoError, Origin};
-use crate::recording::{columns, non_finite, RawRow, ReadOptions, RecordingReader, RowSource};
+use crate::recording::{
+    columns, non_finite, Block, BlockFn, ReadOptions, RecordingReader, RowSource,
+};
 use crate::resolution::note_resolution;
 
 /// Rows made per refill: about what one CSV block or Parquet batch holds.
@@ -61,53 +63,54 @@ impl Read for ArraySource<'_> {
 
 /// The rows of the next block of samples, up to the first bad one, and its error; `None`
 /// after the last sample.
-fn next_rows(
-    source: &mut ArraySource<'_>,
-    origin: &Origin,
-) -> Option<(Vec<RawRow>, Option<IoError>)> {
+fn next_rows(source: &mut ArraySource<'_>, origin: &Origin) -> Result<Option<Block>, IoError> {
     let a = source.arrays;
     let n = a.accel_mps2.len();
     if source.next >= n {
-        return None;
+        return Ok(None);
     }
-    let end = (source.next + BLOCK_ROWS).min(n);
-    let mut rows = Vec::with_capacity(end - source.next);
-    for i in source.next..end {
-        let line = i as u64 + 2;
-        let t = match a.time {
-            SampleTimes::Times(t) => t[i],
-            SampleTimes::Rate(fs) => i as f64 / fs,
-        };
-        let x = a.position_m.map_or(f64::NAN, |p| p[i]);
-        let v = a.speed_mps.map_or(f64::NAN, |s| s[i]);
-        // The CSV reader's order: time, then position and speed must be finite.
-        let bad = [
-            (columns::TIME, t, true),
-            (columns::POSITION, x, a.position_m.is_some()),
-            (columns::SPEED, v, a.speed_mps.is_some()),
+    let (lo, end) = (source.next, (source.next + BLOCK_ROWS).min(n));
+    let mut block = Block::new(0);
+    // Sample `i` is line `i + 2` of the same data as CSV.
+    block.marks.push((0, lo as u64 + 2));
+    match a.time {
+        SampleTimes::Times(t) => block.t.extend_from_slice(&t[lo..end]),
+        SampleTimes::Rate(fs) => block.t.extend((lo..end).map(|i| i as f64 / fs)),
+    }
+    block.a.extend_from_slice(&a.accel_mps2[lo..end]);
+    if let Some(p) = a.position_m {
+        block.x.extend_from_slice(&p[lo..end]);
+    }
+    if let Some(v) = a.speed_mps {
+        block.v.extend_from_slice(&v[lo..end]);
+    }
+    // The CSV reader's order: time, then position and speed must be finite.
+    let value_at = |column: &[f64], k: usize| column.get(k).copied().unwrap_or(0.0);
+    let bad = (0..block.len()).find(|&k| {
+        !(block.t[k].is_finite() && value_at(&block.x, k).is_finite())
+            || !value_at(&block.v, k).is_finite()
+    });
+    source.next = end;
+    if let Some(k) = bad {
+        let (column, value) = [
+            (columns::TIME, block.t[k]),
+            (columns::POSITION, value_at(&block.x, k)),
+            (columns::SPEED, value_at(&block.v, k)),
         ]
         .into_iter()
-        .find(|(_, value, used)| *used && !value.is_finite());
-        if let Some((column, value, _)) = bad {
-            source.next = n;
-            return Some((rows, Some(non_finite(origin, line, column, value))));
-        }
-        note_resolution(&mut source.t_res_exp, t, false);
-        rows.push(RawRow {
-            line,
-            t,
-            t_res_exp: source.t_res_exp,
-            a: a.accel_mps2[i],
-            x,
-            v,
-        });
+        .find(|(_, value)| !value.is_finite())
+        .unwrap_or((columns::TIME, block.t[k]));
+        block.error = Some(non_finite(origin, (lo + k) as u64 + 2, column, value));
+        block.truncate(k);
+        source.next = n;
     }
-    source.next = end;
-    Some((rows, None))
+    block.t_res_exp.reserve(block.len());
+    for &t in &block.t {
+        note_resolution(&mut source.t_res_exp, t, false);
+        block.t_res_exp.push(source.t_res_exp);
+    }
+    Ok(Some(block))
 }
-
-/// What a [`RecordingReader`] over arrays calls for its rows.
-pub(crate) type ArrayRowsFn<R> = fn(&mut R, &Origin) -> Option<(Vec<RawRow>, Option<IoError>)>;
 
 impl<'a> RecordingReader<ArraySource<'a>> {
     /// A reader over a recording held in memory; errors name no file.
@@ -152,7 +155,7 @@ impl<'a> RecordingReader<ArraySource<'a>> {
             next: 0,
             t_res_exp: i32::MAX,
         };
-        let rows: ArrayRowsFn<ArraySource<'a>> = next_rows;
+        let rows: BlockFn<ArraySource<'a>> = next_rows;
         RecordingReader::from_source(
             RowSource::Arrays(source, rows),
             header,

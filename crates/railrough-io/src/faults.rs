@@ -280,26 +280,210 @@ impl FaultScanner {
         self.index += 1;
     }
 
+    /// Scans consecutive samples: the same faults, in the same state, as pushing them one
+    /// by one with [`FaultScanner::push`], but each check runs over the whole slice in its
+    /// own loop, which is several times faster on long runs of clean samples. The slices
+    /// must have the same length (the shortest one's is used otherwise).
+    pub fn push_slices(&mut self, time_s: &[f64], accel_mps2: &[f64], position_m: &[f64]) {
+        let n = time_s.len().min(accel_mps2.len()).min(position_m.len());
+        if n == 0 {
+            return;
+        }
+        let (t, a, x) = (&time_s[..n], &accel_mps2[..n], &position_m[..n]);
+        let base = self.index;
+        self.gaps(base, t, x);
+        self.nonfinite_runs(base, a, x);
+        self.clipped_runs(base, a, x);
+        self.jumps_and_reversing(base, t, x);
+        self.stops(base, t, x);
+        self.prev_t = t[n - 1];
+        self.index += n;
+    }
+
+    /// [`FaultScanner::gap`] over a slice starting at sample `base`.
+    fn gaps(&mut self, base: usize, t: &[f64], x: &[f64]) {
+        let threshold = self.gap_threshold_s();
+        let mut prev_t = self.prev_t;
+        let mut prev_x = self.history.back().map(|&(_, px)| px);
+        for (j, (&tj, &xj)) in t.iter().zip(x).enumerate() {
+            // The first sample of the recording has no interval (NaN compares false).
+            if tj - prev_t > threshold && base + j > 0 {
+                let fault = gap_fault(base + j, self.dt, prev_t, tj, prev_x.unwrap_or(xj), xj);
+                self.done.push(fault);
+            }
+            prev_t = tj;
+            prev_x = Some(xj);
+        }
+    }
+
+    /// [`FaultScanner::nonfinite`] over a slice starting at sample `base`.
+    fn nonfinite_runs(&mut self, base: usize, a: &[f64], x: &[f64]) {
+        let bad = |v: f64| !v.is_finite() || v.abs() > MAX_ACCEL_MPS2;
+        let mut j = 0;
+        let n = a.len();
+        while j < n {
+            if self.nonfinite.is_none() {
+                // Clean samples: nothing to do until the next bad one.
+                match a[j..].iter().position(|&v| bad(v)) {
+                    Some(k) => j += k,
+                    None => return,
+                }
+                self.nonfinite = Some(Run {
+                    start: base + j,
+                    start_m: x[j],
+                    last_m: x[j],
+                });
+                j += 1;
+                continue;
+            }
+            let end = a[j..].iter().position(|&v| !bad(v)).map_or(n, |k| j + k);
+            if let Some(run) = &mut self.nonfinite {
+                if end > j {
+                    run.last_m = x[end - 1];
+                }
+            }
+            if end == n {
+                return;
+            }
+            if let Some(run) = self.nonfinite.take() {
+                self.done.push(nonfinite_fault(run, base + end));
+            }
+            j = end + 1;
+        }
+    }
+
+    /// [`FaultScanner::clipped`] over a slice starting at sample `base`.
+    fn clipped_runs(&mut self, base: usize, a: &[f64], x: &[f64]) {
+        let min_run = self.opts.clip_min_run;
+        let mut run = self.clip.take();
+        for (j, &v) in a.iter().enumerate() {
+            if let Some(r) = &run {
+                if v.is_finite() && v.to_bits() == r.bits {
+                    continue;
+                }
+            }
+            let i = base + j;
+            if let Some(mut r) = run.take() {
+                // The run held the previous sample (every sample joins or starts a run,
+                // or ends the open one).
+                if j > 0 {
+                    r.last_m = x[j - 1];
+                }
+                if i - r.start >= min_run {
+                    self.done.push(clip_fault(r, i));
+                }
+            }
+            if v.is_finite() {
+                run = Some(ClipRun {
+                    start: i,
+                    bits: v.to_bits(),
+                    value: v,
+                    start_m: x[j],
+                    last_m: x[j],
+                });
+            }
+        }
+        if let (Some(r), Some(&last)) = (&mut run, x.last()) {
+            r.last_m = last;
+        }
+        self.clip = run;
+    }
+
+    /// [`FaultScanner::jump`] and [`FaultScanner::reversing`] (which share the running
+    /// maximum) over a slice starting at sample `base`.
+    fn jumps_and_reversing(&mut self, base: usize, t: &[f64], x: &[f64]) {
+        let mut prev_t = self.prev_t;
+        for (j, (&tj, &xj)) in t.iter().zip(x).enumerate() {
+            let i = base + j;
+            let from = self.running_max_m;
+            if i > 0 && from.is_finite() {
+                let step = xj - from;
+                if step > JUMP_MIN_M && step > JUMP_SPEED_MPS * (tj - prev_t) {
+                    self.done.push(jump_fault(i, prev_t, tj, from, xj));
+                }
+            }
+            if xj < from {
+                match &mut self.reverse {
+                    Some(run) => run.min_m = run.min_m.min(xj),
+                    None => {
+                        self.reverse = Some(ReverseRun {
+                            start: i,
+                            min_m: xj,
+                        })
+                    }
+                }
+            } else {
+                if let Some(run) = self.reverse.take() {
+                    self.done.push(reverse_fault(run, i, from));
+                }
+                self.running_max_m = xj;
+            }
+            prev_t = tj;
+        }
+    }
+
+    /// [`FaultScanner::stopped`] over a slice starting at sample `base`: the trailing
+    /// window is the carried history followed by the slice.
+    fn stops(&mut self, base: usize, t: &[f64], x: &[f64]) {
+        let h0 = self.history.len();
+        let (ht, hx): (Vec<f64>, Vec<f64>) = self.history.iter().copied().unzip();
+        let at = |c: usize| -> (f64, f64) {
+            if c < h0 {
+                (ht[c], hx[c])
+            } else {
+                (t[c - h0], x[c - h0])
+            }
+        };
+        let window = self.window;
+        let stop_speed = self.opts.stop_speed_mps;
+        for j in 0..t.len() {
+            let c = h0 + j;
+            // The history holds the last `window` samples, fewer at the start.
+            let held = c.min(window);
+            if held == 0 {
+                continue;
+            }
+            let (t0, x0) = at(c - held);
+            let (tj, xj) = (t[j], x[j]);
+            let speed = (xj - x0) / (tj - t0);
+            let stopped = speed.is_nan() || speed < stop_speed;
+            if stopped {
+                self.stop_min_speed = self.stop_min_speed.min(speed);
+                match &mut self.stop {
+                    Some(run) => run.last_m = xj,
+                    None => {
+                        self.stop = Some(Run {
+                            start: base + j - held,
+                            start_m: x0,
+                            last_m: xj,
+                        })
+                    }
+                }
+            } else {
+                self.moved = true;
+                if let Some(run) = self.stop.take() {
+                    let fault = stop_fault(run, base + j, self.stop_min_speed, stop_speed);
+                    self.done.push(fault);
+                    self.stop_min_speed = f64::INFINITY;
+                }
+            }
+        }
+        // Keep the last `window` samples of history and slice.
+        let total = h0 + t.len();
+        let keep_from = total.saturating_sub(window);
+        let mut history = VecDeque::with_capacity(window + 1);
+        history.extend((keep_from..total).map(at));
+        self.history = history;
+    }
+
     fn gap(&mut self, i: usize, t: f64, x: f64) {
         if i == 0 {
             return;
         }
-        let interval = t - self.prev_t;
-        if interval > self.gap_threshold_s() {
+        if t - self.prev_t > self.gap_threshold_s() {
             let prev_x = self.history.back().map_or(x, |&(_, px)| px);
-            let missing = (interval / self.dt).round() - 1.0;
-            self.done.push(Fault {
-                kind: FaultKind::Gap,
-                start_index: i - 1,
-                end_index: i + 1,
-                start_m: prev_x.min(x),
-                end_m: prev_x.max(x),
-                detail: format!(
-                    "time gap of {} s (about {missing} missing samples) from t = {} s to {t} s",
-                    short(interval),
-                    self.prev_t
-                ),
-            });
+            let fault = gap_fault(i, self.dt, self.prev_t, t, prev_x, x);
+            self.done.push(fault);
         }
     }
 
@@ -311,21 +495,7 @@ impl FaultScanner {
         let step = x - from;
         let interval = t - self.prev_t;
         if step > JUMP_MIN_M && step > JUMP_SPEED_MPS * interval {
-            self.done.push(Fault {
-                kind: FaultKind::Jump,
-                start_index: i - 1,
-                end_index: i + 1,
-                start_m: from,
-                end_m: x,
-                detail: format!(
-                    "position jumps forward by {} m (from {} m to {} m) between t = {} s and \
-                     {t} s",
-                    short(step),
-                    short(from),
-                    short(x),
-                    self.prev_t
-                ),
-            });
+            self.done.push(jump_fault(i, self.prev_t, t, from, x));
         }
     }
 
@@ -454,6 +624,45 @@ pub(crate) fn sort_faults(faults: &mut [Fault]) {
     faults.sort_by(|a, b| {
         (a.start_index, a.end_index, a.kind).cmp(&(b.start_index, b.end_index, b.kind))
     });
+}
+
+/// The gap between samples `i - 1` (at `prev_t` s, `prev_x` m) and `i` (`t` s, `x` m) of a
+/// recording sampled every `dt` s.
+fn gap_fault(i: usize, dt: f64, prev_t: f64, t: f64, prev_x: f64, x: f64) -> Fault {
+    let interval = t - prev_t;
+    let missing = (interval / dt).round() - 1.0;
+    Fault {
+        kind: FaultKind::Gap,
+        start_index: i - 1,
+        end_index: i + 1,
+        start_m: prev_x.min(x),
+        end_m: prev_x.max(x),
+        detail: format!(
+            "time gap of {} s (about {missing} missing samples) from t = {} s to {t} s",
+            short(interval),
+            prev_t
+        ),
+    }
+}
+
+/// The forward jump from the furthest position `from` m (reached by sample `i - 1`, at
+/// `prev_t` s) to `x` m at sample `i` (`t` s).
+fn jump_fault(i: usize, prev_t: f64, t: f64, from: f64, x: f64) -> Fault {
+    let step = x - from;
+    Fault {
+        kind: FaultKind::Jump,
+        start_index: i - 1,
+        end_index: i + 1,
+        start_m: from,
+        end_m: x,
+        detail: format!(
+            "position jumps forward by {} m (from {} m to {} m) between t = {} s and {t} s",
+            short(step),
+            short(from),
+            short(x),
+            prev_t
+        ),
+    }
 }
 
 fn nonfinite_fault(run: Run, end: usize) -> Fault {

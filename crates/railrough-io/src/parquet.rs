@@ -40,7 +40,7 @@ use parquet::arrow::ProjectionMask;
 
 use crate::error::{IoError, Origin};
 use crate::recording::{
-    columns, find_column, non_finite, RawRow, ReadOptions, Recording, RecordingReader, RowSource,
+    columns, find_column, non_finite, Block, ReadOptions, Recording, RecordingReader, RowSource,
     SLOTS,
 };
 use crate::resolution::note_resolution;
@@ -259,9 +259,6 @@ fn parquet_error(origin: &Origin, e: parquet::errors::ParquetError) -> IoError {
     }
 }
 
-/// The rows of a batch up to its first bad row, and the error of that row.
-type BatchOutcome = (Vec<RawRow>, Vec<f64>, Option<IoError>);
-
 /// Record batches turned into rows.
 pub(crate) struct BatchRows {
     reader: ParquetRecordBatchReader,
@@ -305,12 +302,28 @@ impl<'a> Values<'a> {
             _ => Some(self.values[i]),
         }
     }
+
+    /// The first row before `end` that is null or not finite.
+    fn first_bad(&self, end: usize) -> Option<usize> {
+        match self.nulls {
+            None => self.values[..end].iter().position(|v| !v.is_finite()),
+            Some(_) => (0..end).find(|&i| self.get(i).is_none_or(|v| !v.is_finite())),
+        }
+    }
+
+    /// Rows `..end` appended to `out`, a null as NaN (a missing acceleration sample).
+    fn extend_into(&self, out: &mut Vec<f64>, end: usize) {
+        match self.nulls {
+            None => out.extend_from_slice(&self.values[..end]),
+            Some(_) => out.extend((0..end).map(|i| self.get(i).unwrap_or(f64::NAN))),
+        }
+    }
 }
 
 impl BatchRows {
-    /// The rows of the next record batch, up to its first bad row, and the error of that
-    /// row; `None` at the end of the file.
-    pub(crate) fn next_rows(&mut self, origin: &Origin) -> Result<Option<BatchOutcome>, IoError> {
+    /// The rows of the next record batch as columns, up to its first bad row, with the
+    /// error of that row; `None` at the end of the file.
+    pub(crate) fn next_block(&mut self, origin: &Origin) -> Result<Option<Block>, IoError> {
         if self.done {
             return Ok(None);
         }
@@ -340,56 +353,69 @@ impl BatchRows {
             .map(|n| (!n.is_empty()).then(|| Values::of(&batch, n)).flatten())
             .collect();
         let n = batch.num_rows();
-        let mut rows = Vec::with_capacity(n);
-        let mut extra = Vec::new();
         let extra_channels = self.names[4..].iter().take_while(|n| !n.is_empty()).count();
-        for i in 0..n {
-            let line = self.rows + i as u64 + 2;
+        let mut block = Block::new(extra_channels);
+        // Data row `i` (0-based) is line `i + 2` of the same data as CSV.
+        block.marks.push((0, self.rows + 2));
+        // The first row with a null or a value that is not finite in time, position or
+        // speed: the rows before it are read, it is the error.
+        let mut good = n;
+        for slot in [0, 2, 3] {
+            if let Some(bad) = cols[slot].as_ref().and_then(|c| c.first_bad(good)) {
+                good = bad;
+            }
+        }
+        if good < n {
+            self.done = true;
+            let line = self.rows + good as u64 + 2;
             // Checked in the CSV reader's order: each used column's field, then finiteness
             // of time, position and speed.
-            let mut values = [f64::NAN; SLOTS];
-            for (slot, col) in cols.iter().enumerate() {
-                let Some(col) = col else { continue };
-                match col.get(i) {
-                    Some(v) => values[slot] = v,
-                    // A null acceleration is a missing sample, NaN as in CSV.
-                    None if slot == 1 || slot >= 4 => {}
-                    None => {
-                        self.done = true;
-                        return Ok(Some((
-                            rows,
-                            extra,
-                            Some(IoError::InvalidNumber {
-                                origin: origin.clone(),
-                                line,
-                                column: self.names[slot].clone(),
-                                text: "null".to_string(),
-                            }),
-                        )));
-                    }
+            let null = [0, 2, 3]
+                .into_iter()
+                .find(|&slot| cols[slot].as_ref().is_some_and(|c| c.get(good).is_none()));
+            block.error = Some(match null {
+                Some(slot) => IoError::InvalidNumber {
+                    origin: origin.clone(),
+                    line,
+                    column: self.names[slot].clone(),
+                    text: "null".to_string(),
+                },
+                None => {
+                    let (slot, value) = [0, 2, 3]
+                        .into_iter()
+                        .filter_map(|slot| Some((slot, cols[slot].as_ref()?.get(good)?)))
+                        .find(|(_, v)| !v.is_finite())
+                        .unwrap_or((0, f64::NAN));
+                    non_finite(origin, line, &self.names[slot], value)
                 }
-            }
-            for slot in [0, 2, 3] {
-                if cols[slot].is_some() && !values[slot].is_finite() {
-                    self.done = true;
-                    let e = non_finite(origin, line, &self.names[slot], values[slot]);
-                    return Ok(Some((rows, extra, Some(e))));
-                }
-            }
-            let [t, a, x, v] = [values[0], values[1], values[2], values[3]];
-            extra.extend_from_slice(&values[4..4 + extra_channels]);
-            self.note_resolution(t);
-            rows.push(RawRow {
-                line,
-                t,
-                t_res_exp: self.t_res_exp,
-                a,
-                x,
-                v,
             });
         }
+        let columns = [
+            (0, &mut block.t),
+            (1, &mut block.a),
+            (2, &mut block.x),
+            (3, &mut block.v),
+        ];
+        for (slot, out) in columns {
+            if let Some(c) = &cols[slot] {
+                c.extend_into(out, good);
+            }
+        }
+        for (k, out) in block.extra.iter_mut().enumerate() {
+            if let Some(c) = &cols[4 + k] {
+                c.extend_into(out, good);
+            } else {
+                out.resize(good, f64::NAN);
+            }
+        }
+        block.t_res_exp.reserve(good);
+        for k in 0..good {
+            let t = block.t[k];
+            self.note_resolution(t);
+            block.t_res_exp.push(self.t_res_exp);
+        }
         self.rows += n as u64;
-        Ok(Some((rows, extra, None)))
+        Ok(Some(block))
     }
 
     /// Lowers the finest time resolution when `t` prints with a finer last digit. Cheap

@@ -1,9 +1,8 @@
 //! Recordings: CSV (or, with the `parquet` feature, Apache Parquet) with `time_s`,
 //! `accel_mps2` and `position_m` or `speed_mps` (README, "File formats"), read
 //! whole or in chunks. Both formats go through the same checks: a format only turns its
-//! rows into [`RawRow`]s.
+//! rows into columns ([`Block`]s).
 
-use std::collections::VecDeque;
 use std::fs::File;
 use std::io::Read;
 use std::path::Path;
@@ -482,20 +481,151 @@ impl Columns {
     }
 }
 
-/// One data row as a format reads it, before the checks that span rows.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct RawRow {
-    /// 1-based line of the file (for Parquet: of the equivalent CSV, header on line 1).
-    pub(crate) line: u64,
-    pub(crate) t: f64,
-    /// Decimal exponent of the last printed digit of the time.
-    pub(crate) t_res_exp: i32,
-    pub(crate) a: f64,
-    /// Position, NaN without a position column.
-    pub(crate) x: f64,
-    /// Speed, NaN without a speed column.
-    pub(crate) v: f64,
+/// Rows as a format reads them, before the checks that span rows, held as columns: one
+/// entry per row in `t`, `t_res_exp`, `a` and every used column, the error that follows
+/// the last row (if any), and where the rows are in the file.
+#[derive(Debug, Default)]
+pub(crate) struct Block {
+    /// Sample times, s.
+    pub(crate) t: Vec<f64>,
+    /// Decimal exponent of the last printed digit of each time (the reader keeps the
+    /// finest so far, so a format may also store that running minimum).
+    pub(crate) t_res_exp: Vec<i32>,
+    /// The first acceleration channel, m/s^2 (NaN for a missing value).
+    pub(crate) a: Vec<f64>,
+    /// Positions, m; empty without a position column.
+    pub(crate) x: Vec<f64>,
+    /// Speeds, m/s; empty without a speed column.
+    pub(crate) v: Vec<f64>,
+    /// The extra acceleration channels, one column each.
+    pub(crate) extra: Vec<Vec<f64>>,
+    /// Line numbers: `(row, line)` says that row `row` is on 1-based line `line` (for
+    /// Parquet and arrays: of the equivalent CSV, header on line 1) and the rows after it
+    /// on the lines after it, up to the next mark. Sorted by row; the first mark is row 0.
+    pub(crate) marks: Vec<(usize, u64)>,
+    /// The error that follows the rows: nothing is read after it.
+    pub(crate) error: Option<IoError>,
 }
+
+impl Block {
+    /// An empty block for `extra` extra channels.
+    pub(crate) fn new(extra: usize) -> Block {
+        Block {
+            extra: vec![Vec::new(); extra],
+            ..Block::default()
+        }
+    }
+
+    /// Rows held.
+    pub(crate) fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// The line of row `row` (see [`Block::marks`]).
+    pub(crate) fn line_of(&self, row: usize) -> u64 {
+        let k = self.marks.partition_point(|&(r, _)| r <= row);
+        match k.checked_sub(1).map(|k| self.marks[k]) {
+            Some((r, line)) => line + (row - r) as u64,
+            None => row as u64 + 1,
+        }
+    }
+
+    /// Notes that the row about to be added is on `line`, marking it when it does not
+    /// follow the previous row's line.
+    #[inline]
+    pub(crate) fn note_line(&mut self, line: u64) {
+        let row = self.len();
+        if row == 0 || self.line_of_last(row) + 1 != line {
+            self.marks.push((row, line));
+        }
+    }
+
+    /// The line of the last row before `row` (the last row held when `row == len`).
+    #[inline]
+    fn line_of_last(&self, row: usize) -> u64 {
+        match self.marks.last() {
+            Some(&(r, line)) => line + (row - 1 - r) as u64,
+            None => 0,
+        }
+    }
+
+    /// Keeps the first `rows` rows.
+    pub(crate) fn truncate(&mut self, rows: usize) {
+        self.t.truncate(rows);
+        self.t_res_exp.truncate(rows);
+        self.a.truncate(rows);
+        self.x.truncate(rows);
+        self.v.truncate(rows);
+        for c in &mut self.extra {
+            c.truncate(rows);
+        }
+        let k = self.marks.partition_point(|&(r, _)| r < rows);
+        self.marks.truncate(k);
+    }
+
+    /// Drops the first `rows` rows.
+    fn drain_front(&mut self, rows: usize) {
+        if rows == 0 {
+            return;
+        }
+        if rows >= self.len() {
+            let error = self.error.take();
+            let extra = self.extra.len();
+            *self = Block::new(extra);
+            self.error = error;
+            return;
+        }
+        let first_line = self.line_of(rows);
+        self.t.drain(..rows);
+        self.t_res_exp.drain(..rows);
+        self.a.drain(..rows);
+        if !self.x.is_empty() {
+            self.x.drain(..rows);
+        }
+        if !self.v.is_empty() {
+            self.v.drain(..rows);
+        }
+        for c in &mut self.extra {
+            c.drain(..rows);
+        }
+        let keep = self.marks.partition_point(|&(r, _)| r <= rows);
+        let mut marks = vec![(0, first_line)];
+        marks.extend(self.marks[keep..].iter().map(|&(r, line)| (r - rows, line)));
+        self.marks = marks;
+    }
+
+    /// Appends the rows of `other` (whose rows follow these) and takes its error.
+    pub(crate) fn append(&mut self, mut other: Block) {
+        let offset = self.len();
+        if offset == 0 {
+            let keep = self.error.take();
+            *self = other;
+            if self.error.is_none() {
+                self.error = keep;
+            }
+            return;
+        }
+        self.t.append(&mut other.t);
+        self.t_res_exp.append(&mut other.t_res_exp);
+        self.a.append(&mut other.a);
+        self.x.append(&mut other.x);
+        self.v.append(&mut other.v);
+        for (c, o) in self.extra.iter_mut().zip(&mut other.extra) {
+            c.append(o);
+        }
+        for (r, line) in other.marks {
+            // A mark that continues the line count adds nothing.
+            if r > 0 || self.line_of_last(offset) + 1 != line {
+                self.marks.push((offset + r, line));
+            }
+        }
+        self.error = other.error;
+    }
+}
+
+/// What makes the rows of a source other than CSV: the next block of rows (up to and with
+/// the first bad row's error), `None` at the end.
+pub(crate) type BlockFn<R> = fn(&mut R, &Origin) -> Result<Option<Block>, IoError>;
 
 /// Where rows come from.
 pub(crate) enum RowSource<R: Read> {
@@ -503,18 +633,7 @@ pub(crate) enum RowSource<R: Read> {
     #[cfg(feature = "parquet")]
     Parquet(Box<crate::parquet::BatchRows>),
     /// Columns in memory: the source and what makes its rows (see [`crate::arrays`]).
-    Arrays(R, crate::arrays::ArrayRowsFn<R>),
-}
-
-impl<R: Read> RowSource<R> {
-    fn csv(&mut self) -> Option<&mut LineReader<R>> {
-        match self {
-            RowSource::Csv(lines) => Some(lines),
-            #[cfg(feature = "parquet")]
-            RowSource::Parquet(_) => None,
-            RowSource::Arrays(..) => None,
-        }
-    }
+    Arrays(R, BlockFn<R>),
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -538,7 +657,8 @@ struct Previous {
 /// what Rust's `f64` parser accepts (`1.5`, `-2e-3`, `NaN`, `inf`), read to the same bits;
 /// an empty field, `NA`, `N/A`, `null` or `None` is a missing value: NaN (a missing sample)
 /// in an acceleration column, an error elsewhere. Lines are parsed in parallel blocks on
-/// the rayon thread pool, then checked in order, so errors are those of a line-by-line read.
+/// the rayon thread pool straight into columns, then checked in order, column by column,
+/// so errors are those of a line-by-line read.
 ///
 /// Which conditions are fatal and which are faults is listed in the crate docs. After an
 /// error the reader yields nothing more.
@@ -550,14 +670,11 @@ pub struct RecordingReader<R: Read> {
     opts: ReadOptions,
     source: PositionSource,
     dt: f64,
-    pending: VecDeque<RawRow>,
-    /// The extra channels' values of the rows queued and not yet processed (in `raw` or
-    /// `pending`), row after row, in the order the rows are processed. Kept beside the
-    /// rows, not in them, so that one-channel files move no more bytes per row.
-    extra_values: VecDeque<f64>,
-    /// Rows parsed ahead, and the error that follows them.
-    raw: VecDeque<RawRow>,
-    raw_error: Option<IoError>,
+    /// Rows parsed ahead (time checked increasing), and the error that follows them.
+    buf: Block,
+    /// Rows of `buf` already handed out.
+    pos: usize,
+    /// The last time parsed, for the check that time increases across blocks.
     raw_prev: Option<f64>,
     prev: Option<Previous>,
     /// The finest printed time resolution so far, as a decimal exponent and as seconds.
@@ -655,6 +772,7 @@ impl<R: Read> RecordingReader<R> {
                 found: header,
             });
         };
+        let extra = cols.extra.len();
         let mut reader = RecordingReader {
             rows,
             origin,
@@ -663,10 +781,8 @@ impl<R: Read> RecordingReader<R> {
             opts: opts.clone(),
             source,
             dt: f64::NAN,
-            pending: VecDeque::with_capacity(CALIBRATION_INTERVALS + 1),
-            extra_values: VecDeque::new(),
-            raw: VecDeque::new(),
-            raw_error: None,
+            buf: Block::new(extra),
+            pos: 0,
             raw_prev: None,
             prev: None,
             t_res_exp: i32::MAX,
@@ -684,23 +800,28 @@ impl<R: Read> RecordingReader<R> {
             finished: false,
             deferred: None,
         };
-        while reader.pending.len() <= CALIBRATION_INTERVALS {
-            match reader.read_raw()? {
-                Some(row) => reader.pending.push_back(row),
-                None => {
-                    reader.eof = true;
-                    break;
-                }
+        while reader.buf.len() <= CALIBRATION_INTERVALS {
+            if let Some(e) = reader.buf.error.take() {
+                return Err(e);
+            }
+            if !reader.refill()? {
+                reader.eof = true;
+                break;
             }
         }
-        if reader.pending.len() < 2 {
+        if reader.buf.len() < 2 {
             return Err(IoError::TooFewRows {
                 origin: reader.origin.clone(),
-                rows: reader.pending.len(),
+                rows: reader.buf.len(),
                 needed: 2,
             });
         }
-        reader.dt = calibrate_interval(&reader.pending, opts.jitter_tolerance);
+        let m = reader.buf.len().min(CALIBRATION_INTERVALS + 1);
+        reader.dt = calibrate_interval(
+            &reader.buf.t[..m],
+            &reader.buf.t_res_exp[..m],
+            opts.jitter_tolerance,
+        );
         reader.scanner = FaultScanner::new(reader.dt, opts.faults.clone())?;
         reader.extra_scanners = (0..reader.cols.extra.len())
             .map(|_| FaultScanner::new(reader.dt, opts.faults.clone()))
@@ -828,35 +949,52 @@ impl<R: Read> RecordingReader<R> {
         Ok(rec)
     }
 
+    /// Whether every parsed row has been handed out and no error waits behind them.
+    fn drained(&self) -> bool {
+        self.pos == self.buf.len() && self.buf.error.is_none()
+    }
+
     fn fill(&mut self, chunk: &mut Chunk, max_rows: usize) -> Result<(), IoError> {
         while chunk.len() < max_rows {
-            let raw = match self.pending.pop_front() {
-                Some(r) => r,
-                None if self.eof => break,
-                None => match self.read_raw()? {
-                    Some(r) => r,
-                    None => {
-                        self.eof = true;
-                        break;
-                    }
-                },
-            };
-            self.process(raw, chunk)?;
+            if self.pos == self.buf.len() {
+                if let Some(e) = self.buf.error.take() {
+                    return Err(e);
+                }
+                if self.eof {
+                    break;
+                }
+                if !self.refill()? {
+                    self.eof = true;
+                    break;
+                }
+                continue;
+            }
+            let end = self.buf.len().min(self.pos + (max_rows - chunk.len()));
+            self.process(self.pos, end, chunk)?;
+            self.pos = end;
         }
         // Look one row ahead so that the chunk holding the last row knows it is the last
         // and carries the faults still open at the end of the file.
-        if self.pending.is_empty() && !self.eof {
-            match self.read_raw() {
-                Ok(Some(r)) => self.pending.push_back(r),
-                Ok(None) => self.eof = true,
-                Err(e) => self.deferred = Some(e),
+        while self.drained() && !self.eof {
+            match self.refill() {
+                Ok(true) => {}
+                Ok(false) => self.eof = true,
+                Err(e) => {
+                    self.deferred = Some(e);
+                    break;
+                }
+            }
+        }
+        if self.pos == self.buf.len() {
+            if let Some(e) = self.buf.error.take() {
+                self.deferred = Some(e);
             }
         }
         chunk.faults = self.scanner.take_faults();
         for (faults, scanner) in chunk.extra_faults.iter_mut().zip(&mut self.extra_scanners) {
             *faults = scanner.take_faults();
         }
-        if self.eof && self.pending.is_empty() {
+        if self.eof && self.drained() {
             self.finished = true;
             chunk.faults.extend(self.scanner.finish());
             sort_faults(&mut chunk.faults);
@@ -895,142 +1033,176 @@ impl<R: Read> RecordingReader<R> {
         Ok(())
     }
 
-    fn process(&mut self, raw: RawRow, chunk: &mut Chunk) -> Result<(), IoError> {
-        if raw.t_res_exp < self.t_res_exp {
-            self.t_res_exp = raw.t_res_exp;
-            self.t_res = 10f64.powi(raw.t_res_exp);
+    /// Hands out rows `lo..hi` of the parsed rows into `chunk`: the sample-interval check
+    /// and positions row by row (a recurrence for integrated speed), then the fault scan
+    /// over the chunk's new columns.
+    fn process(&mut self, lo: usize, hi: usize, chunk: &mut Chunk) -> Result<(), IoError> {
+        if lo >= hi {
+            return Ok(());
         }
-        let x = match self.prev {
+        let start = chunk.len();
+        let b = &self.buf;
+        let mut i = lo;
+        let mut prev = match self.prev {
+            Some(p) => p,
             None => {
-                self.t0 = raw.t;
-                match self.source {
-                    PositionSource::Column => raw.x,
+                let t = b.t[lo];
+                self.t0 = t;
+                let x = match self.source {
+                    PositionSource::Column => b.x[lo],
                     _ => self.opts.initial_position_m,
+                };
+                self.x0 = x;
+                if b.t_res_exp[lo] < self.t_res_exp {
+                    self.t_res_exp = b.t_res_exp[lo];
+                    self.t_res = 10f64.powi(b.t_res_exp[lo]);
                 }
-            }
-            Some(p) => {
-                let interval = raw.t - p.t;
-                if interval <= self.scanner.gap_threshold_s() {
-                    // Rounding the printed times moves an interval by up to half a
-                    // resolution step at each end; the f64 spacing at t covers the rest.
-                    // The finest resolution seen so far is the column's: fixed-decimal
-                    // files print every time with one resolution, while shortest
-                    // round-trip output prints exact values, some of them short (`6`).
-                    let tolerance = self.opts.jitter_tolerance * self.dt
-                        + self.t_res
-                        + 4.0 * self.time_eps * raw.t.abs();
-                    if (interval - self.dt).abs() > tolerance {
-                        return Err(IoError::NonUniformSampleRate {
-                            origin: self.origin.clone(),
-                            line: raw.line,
-                            interval_s: interval,
-                            expected_s: self.dt,
-                            tolerance_s: tolerance,
-                            gap_threshold_s: self.scanner.gap_threshold_s(),
-                        });
-                    }
-                }
-                match self.source {
-                    PositionSource::Column => raw.x,
-                    PositionSource::IntegratedSpeed => p.x + 0.5 * (p.v + raw.v) * interval,
-                    PositionSource::ConstantSpeed(v) => {
-                        self.opts.initial_position_m + v * (raw.t - self.t0)
-                    }
+                chunk.position_m.push(x);
+                i += 1;
+                Previous {
+                    t,
+                    x,
+                    v: b.v.get(lo).copied().unwrap_or(f64::NAN),
                 }
             }
         };
-        if self.prev.is_none() {
-            self.x0 = x;
+        // The sample-interval check, with the finest printed resolution so far.
+        let gap_threshold = self.scanner.gap_threshold_s();
+        let jitter = self.opts.jitter_tolerance * self.dt;
+        let mut prev_t = prev.t;
+        for k in i..hi {
+            let t = b.t[k];
+            let e = b.t_res_exp[k];
+            if e < self.t_res_exp {
+                self.t_res_exp = e;
+                self.t_res = 10f64.powi(e);
+            }
+            let interval = t - prev_t;
+            if interval <= gap_threshold {
+                // Rounding the printed times moves an interval by up to half a resolution
+                // step at each end; the f64 spacing at t covers the rest. The finest
+                // resolution seen so far is the column's: fixed-decimal files print every
+                // time with one resolution, while shortest round-trip output prints exact
+                // values, some of them short (`6`).
+                let tolerance = jitter + self.t_res + 4.0 * self.time_eps * t.abs();
+                if (interval - self.dt).abs() > tolerance {
+                    return Err(IoError::NonUniformSampleRate {
+                        origin: self.origin.clone(),
+                        line: b.line_of(k),
+                        interval_s: interval,
+                        expected_s: self.dt,
+                        tolerance_s: tolerance,
+                        gap_threshold_s: gap_threshold,
+                    });
+                }
+            }
+            prev_t = t;
         }
-        self.max_x = self.max_x.max(x);
-        self.scanner.push(raw.t, raw.a, x);
-        if !self.extra_scanners.is_empty() {
-            self.process_extra(raw.t, x, chunk);
+        match self.source {
+            PositionSource::Column => chunk.position_m.extend_from_slice(&b.x[i..hi]),
+            PositionSource::IntegratedSpeed => {
+                let mut x = prev.x;
+                let (mut t0, mut v0) = (prev.t, prev.v);
+                for (&t, &v) in b.t[i..hi].iter().zip(&b.v[i..hi]) {
+                    x += 0.5 * (v0 + v) * (t - t0);
+                    chunk.position_m.push(x);
+                    (t0, v0) = (t, v);
+                }
+            }
+            PositionSource::ConstantSpeed(v) => {
+                let (x0, t0) = (self.opts.initial_position_m, self.t0);
+                chunk
+                    .position_m
+                    .extend(b.t[i..hi].iter().map(|&t| x0 + v * (t - t0)));
+            }
         }
-        chunk.time_s.push(raw.t);
-        chunk.accel_mps2.push(raw.a);
-        chunk.position_m.push(x);
+        self.max_x = chunk.position_m[start..]
+            .iter()
+            .fold(self.max_x, |m, &x| m.max(x));
+        chunk.time_s.extend_from_slice(&b.t[lo..hi]);
+        chunk.accel_mps2.extend_from_slice(&b.a[lo..hi]);
         if let Some(v) = &mut chunk.speed_mps {
-            v.push(raw.v);
+            v.extend_from_slice(&b.v[lo..hi]);
         }
-        self.prev = Some(Previous {
-            t: raw.t,
-            x,
-            v: raw.v,
-        });
-        self.index += 1;
-        Ok(())
-    }
-
-    /// The extra channels of the row being processed, at time `t` and position `x`.
-    #[inline(never)]
-    fn process_extra(&mut self, t: f64, x: f64, chunk: &mut Chunk) {
-        for (scanner, values) in self
+        let last = chunk.len() - 1;
+        prev = Previous {
+            t: chunk.time_s[last],
+            x: chunk.position_m[last],
+            v: b.v.get(hi - 1).copied().unwrap_or(f64::NAN),
+        };
+        self.prev = Some(prev);
+        self.index += hi - lo;
+        let (t, x) = (&chunk.time_s[start..], &chunk.position_m[start..]);
+        self.scanner.push_slices(t, &chunk.accel_mps2[start..], x);
+        for ((scanner, values), column) in self
             .extra_scanners
             .iter_mut()
             .zip(&mut chunk.extra_channels)
+            .zip(&b.extra)
         {
-            let a = self.extra_values.pop_front().unwrap_or(f64::NAN);
-            scanner.push(t, a, x);
-            values.push(a);
+            values.extend_from_slice(&column[lo..hi]);
+            scanner.push_slices(t, &values[start..], x);
         }
+        Ok(())
     }
 
-    /// The next data row, from the queue that [`Self::refill`] fills.
-    fn read_raw(&mut self) -> Result<Option<RawRow>, IoError> {
-        loop {
-            if let Some(row) = self.raw.pop_front() {
-                return Ok(Some(row));
-            }
-            if let Some(e) = self.raw_error.take() {
-                return Err(e);
-            }
-            if !self.refill()? {
-                return Ok(None);
-            }
-        }
-    }
-
-    /// Parses the next block of lines into the row queue: in parallel pieces, then in order
-    /// for what spans rows (time increasing) and for line numbers, so that rows and the first
-    /// error are those of a line-by-line read. Returns false at the end of the input.
+    /// Parses the next block of rows onto the rows parsed ahead, after the rows already
+    /// handed out are dropped; time is checked increasing here, so that the rows and the
+    /// first error are those of a line-by-line read. Returns false at the end of the input.
+    /// Not called while an error waits in the buffer.
     fn refill(&mut self) -> Result<bool, IoError> {
+        let Some(mut block) = self.next_block()? else {
+            return Ok(false);
+        };
+        self.buf.drain_front(self.pos);
+        self.pos = 0;
+        self.check_increasing(&mut block);
+        self.buf.append(block);
+        Ok(true)
+    }
+
+    /// Cuts `block` at the first time that does not increase, which becomes its error.
+    fn check_increasing(&mut self, block: &mut Block) {
+        let first_bad = match (self.raw_prev, block.t.first()) {
+            (Some(p), Some(&t)) if t <= p => Some(0),
+            _ => block.t.windows(2).position(|w| w[1] <= w[0]).map(|k| k + 1),
+        };
+        if let Some(r) = first_bad {
+            let previous_s = if r == 0 {
+                self.raw_prev.unwrap_or(f64::NAN)
+            } else {
+                block.t[r - 1]
+            };
+            let error = IoError::TimeNotIncreasing {
+                origin: self.origin.clone(),
+                line: block.line_of(r),
+                previous_s,
+                time_s: block.t[r],
+            };
+            block.truncate(r);
+            block.error = Some(error);
+        }
+        if let Some(&t) = block.t.last() {
+            self.raw_prev = Some(t);
+        }
+    }
+
+    /// The next block of rows from the source, `None` at its end.
+    fn next_block(&mut self) -> Result<Option<Block>, IoError> {
         #[cfg(feature = "parquet")]
         if let RowSource::Parquet(batches) = &mut self.rows {
-            let Some((rows, extra, error)) = batches.next_rows(&self.origin)? else {
-                return Ok(false);
-            };
-            let n = self.cols.extra.len();
-            for (k, row) in rows.into_iter().enumerate() {
-                if !self.queue_raw(row) {
-                    return Ok(true);
-                }
-                if n > 0 {
-                    self.extra_values.extend(&extra[k * n..(k + 1) * n]);
-                }
-            }
-            self.raw_error = error;
-            return Ok(true);
+            return batches.next_block(&self.origin);
         }
-        if let RowSource::Arrays(source, next_rows) = &mut self.rows {
-            let Some((rows, error)) = next_rows(source, &self.origin) else {
-                return Ok(false);
-            };
-            for row in rows {
-                if !self.queue_raw(row) {
-                    return Ok(true);
-                }
-            }
-            self.raw_error = error;
-            return Ok(true);
-        }
-        let Some(lines) = self.rows.csv() else {
-            return Ok(false);
+        let lines = match &mut self.rows {
+            RowSource::Csv(lines) => lines,
+            RowSource::Arrays(source, next) => return next(source, &self.origin),
+            #[cfg(feature = "parquet")]
+            RowSource::Parquet(_) => return Ok(None),
         };
         let first_line = lines.lines_read() + 1;
         let block = match lines.next_block(BLOCK_BYTES) {
             Ok(Some(block)) => block,
-            Ok(None) => return Ok(false),
+            Ok(None) => return Ok(None),
             Err(e) => return Err(line_error(e, &self.origin)),
         };
         let cols = &self.cols;
@@ -1052,46 +1224,21 @@ impl<R: Read> RecordingReader<R> {
                 .collect()
         };
         let mut offset = first_line - 1;
-        let n = self.cols.extra.len();
+        let mut out = Block::new(cols.extra.len());
         for piece in parsed {
-            for (k, mut row) in piece.rows.into_iter().enumerate() {
-                row.line += offset;
-                if !self.queue_raw(row) {
-                    return Ok(true);
-                }
-                if n > 0 {
-                    self.extra_values.extend(&piece.extra[k * n..(k + 1) * n]);
-                }
+            let mut rows = piece.rows;
+            for mark in &mut rows.marks {
+                mark.1 += offset;
             }
+            out.append(rows);
             if let Some(e) = piece.error {
-                self.raw_error = Some(e.into_error(&self.origin, offset, &self.cols));
-                return Ok(true);
+                out.error = Some(e.into_error(&self.origin, offset, cols));
+                return Ok(Some(out));
             }
             offset += piece.lines;
         }
-        if let Some(lines) = self.rows.csv() {
-            lines.count_lines(offset + 1 - first_line);
-        }
-        Ok(true)
-    }
-
-    /// Queues a row after checking that time increases; false, with the error queued
-    /// instead, when it does not. The caller queues the row's extra channels' values.
-    fn queue_raw(&mut self, row: RawRow) -> bool {
-        if let Some(prev_t) = self.raw_prev {
-            if row.t <= prev_t {
-                self.raw_error = Some(IoError::TimeNotIncreasing {
-                    origin: self.origin.clone(),
-                    line: row.line,
-                    previous_s: prev_t,
-                    time_s: row.t,
-                });
-                return false;
-            }
-        }
-        self.raw_prev = Some(row.t);
-        self.raw.push_back(row);
-        true
+        lines.count_lines(offset + 1 - first_line);
+        Ok(Some(out))
     }
 }
 
@@ -1156,40 +1303,48 @@ impl RowError {
     }
 }
 
-/// The rows of a piece of whole lines, up to its first bad row.
+/// The rows of a piece of whole lines, up to its first bad row (line numbers within the
+/// piece, from 1).
 struct Piece {
-    rows: Vec<RawRow>,
-    /// The extra channels' values, row after row.
-    extra: Vec<f64>,
+    rows: Block,
     /// Lines in the piece (all of them when there is no error).
     lines: u64,
     error: Option<RowError>,
 }
 
 fn parse_piece<const D: u8>(piece: &[u8], cols: &Columns) -> Piece {
-    let mut rows = Vec::with_capacity(piece.len() / 24);
-    let mut extra = Vec::new();
+    // About 36 bytes a row in three-column recordings; the vectors grow when rows are
+    // shorter.
+    let rows_guess = piece.len() / 32 + 1;
+    let mut rows = Block::new(cols.extra.len());
+    rows.t.reserve(rows_guess);
+    rows.t_res_exp.reserve(rows_guess);
+    rows.a.reserve(rows_guess);
+    if cols.position.is_some() {
+        rows.x.reserve(rows_guess);
+    }
+    if cols.speed.is_some() {
+        rows.v.reserve(rows_guess);
+    }
+    for c in &mut rows.extra {
+        c.reserve(rows_guess);
+    }
     let mut lines = 0;
     for text in BlockLines::new(piece) {
         lines += 1;
         if is_skipped(text) {
             continue;
         }
-        match parse_row::<D>(text, lines, cols, &mut extra) {
-            Ok(row) => rows.push(row),
-            Err(error) => {
-                return Piece {
-                    rows,
-                    extra,
-                    lines,
-                    error: Some(error),
-                }
-            }
+        if let Err(error) = parse_row::<D>(text, lines, cols, &mut rows) {
+            return Piece {
+                rows,
+                lines,
+                error: Some(error),
+            };
         }
     }
     Piece {
         rows,
-        extra,
         lines,
         error: None,
     }
@@ -1220,18 +1375,17 @@ fn other_field<const D: u8>(field: &[u8], line: u64, slot: usize) -> Result<(f64
     })
 }
 
-/// One data line: the used columns parsed, time, position and speed checked finite. A
+/// One data line: the used columns parsed, time, position and speed checked finite, and
+/// the row appended to the columns of `out` (nothing is appended when the row is bad). A
 /// missing value (an empty field, `NA`, ...) in an acceleration column reads as NaN, a
 /// missing sample; elsewhere it is an error. With a delimiter other than the comma, a
 /// number with a decimal comma (`0,25`) is read as one with a point.
-///
-/// The extra channels' values are appended to `extra` (only when the row is read).
 fn parse_row<const D: u8>(
     text: &[u8],
     line: u64,
     cols: &Columns,
-    extra: &mut Vec<f64>,
-) -> Result<RawRow, RowError> {
+    out: &mut Block,
+) -> Result<(), RowError> {
     // Values by slot: time, acceleration, position, speed; then the extra channels, with
     // a bit per channel read.
     let mut values = [None::<(f64, i32)>; 4];
@@ -1275,47 +1429,49 @@ fn parse_row<const D: u8>(
     let (t, t_res_exp) = get(0, true)?;
     let (a, _) = get(1, false)?;
     let x = match cols.position {
-        Some(_) => get(2, true)?.0,
-        None => f64::NAN,
+        Some(_) => Some(get(2, true)?.0),
+        None => None,
     };
     let v = match cols.speed {
-        Some(_) => get(3, true)?.0,
-        None => f64::NAN,
+        Some(_) => Some(get(3, true)?.0),
+        None => None,
     };
     let n = cols.extra.len();
     if n > 0 {
         if let Some(k) = (0..n).find(|k| extra_read & (1 << k) == 0) {
             return Err(short(4 + k));
         }
-        extra.extend_from_slice(&extra_values[..n]);
+        for (column, &value) in out.extra.iter_mut().zip(&extra_values[..n]) {
+            column.push(value);
+        }
     }
-    Ok(RawRow {
-        line,
-        t,
-        t_res_exp,
-        a,
-        x,
-        v,
-    })
+    out.note_line(line);
+    out.t.push(t);
+    out.t_res_exp.push(t_res_exp);
+    out.a.push(a);
+    if let Some(x) = x {
+        out.x.push(x);
+    }
+    if let Some(v) = v {
+        out.v.push(v);
+    }
+    Ok(())
 }
 
-/// The sample interval from the calibration rows: the mean of the intervals that pass the
-/// jitter check against the median interval. The median alone would not do: with times
-/// rounded to a few digits it is one of two rounded values, while the mean of those
-/// converges on the true interval. Gaps and jittery intervals are left out, so that they
-/// are reported against the true interval.
-fn calibrate_interval(rows: &VecDeque<RawRow>, jitter_tolerance: f64) -> f64 {
-    let intervals: Vec<f64> = rows
-        .iter()
-        .zip(rows.iter().skip(1))
-        .map(|(a, b)| b.t - a.t)
-        .collect();
+/// The sample interval from the calibration rows (times `t`, s, and the decimal exponents
+/// of their last printed digits): the mean of the intervals that pass the jitter check
+/// against the median interval. The median alone would not do: with times rounded to a
+/// few digits it is one of two rounded values, while the mean of those converges on the
+/// true interval. Gaps and jittery intervals are left out, so that they are reported
+/// against the true interval.
+fn calibrate_interval(t: &[f64], t_res_exp: &[i32], jitter_tolerance: f64) -> f64 {
+    let intervals: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     let mut sorted = intervals.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
-    let resolution = rows
+    let resolution = t_res_exp
         .iter()
-        .map(|r| r.t_res_exp)
+        .copied()
         .min()
         .map_or(0.0, |e| 10f64.powi(e));
     // Times stored as f64 far from zero (epoch seconds, 1.7e9 + t) are quantised to the f64
@@ -1323,7 +1479,7 @@ fn calibrate_interval(rows: &VecDeque<RawRow>, jitter_tolerance: f64) -> f64 {
     // spacing apart, and keeping only the median's value would bias the rate (25 575 Hz
     // for 25 600 Hz). With both kept, the mean telescopes to (t_last - t_first) / n, whose
     // error is one spacing over the whole calibration span.
-    let t_max = rows.iter().map(|r| r.t.abs()).fold(0.0, f64::max);
+    let t_max = t.iter().map(|t| t.abs()).fold(0.0, f64::max);
     let band = jitter_tolerance * median + resolution + 4.0 * f64::EPSILON * t_max;
     // The median itself is in the band, so the mean is over at least one interval.
     let kept: Vec<f64> = intervals

@@ -40,13 +40,29 @@ pub(crate) fn prints_at(t: f64, e: i32, single: bool) -> Option<bool> {
         // half a spacing of t and reads back as t.
         return Some(true);
     }
-    let m = scaled.round();
+    let m = round_half_away(scaled);
     let back = if e < 0 { m / p } else { m * p };
     Some(if single {
         (back as f32).to_bits() == (t as f32).to_bits()
     } else {
         back.to_bits() == t.to_bits() || (back == 0.0 && t == 0.0)
     })
+}
+
+/// `x.round()` (half away from zero) for finite |x| <= 2^53, without the library call that
+/// `f64::round` compiles to on the baseline x86-64 target: the truncation through an
+/// integer is exact there, and so is the difference `x - trunc(x)`.
+#[inline]
+fn round_half_away(x: f64) -> f64 {
+    let truncated = (x as i64) as f64;
+    let fraction = x - truncated;
+    let rounded = if fraction.abs() >= 0.5 {
+        truncated + fraction.signum()
+    } else {
+        truncated
+    };
+    // A zero keeps the sign of `x`, as `round` gives it.
+    rounded.copysign(x)
 }
 
 /// The decimal exponent of the last digit of `t` printed shortest round-trip (as Rust's and
@@ -63,6 +79,24 @@ pub(crate) fn printed_exponent(t: f64, single: bool) -> i32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rounding_without_the_library_call_is_round() {
+        let mut cases = vec![0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, 0.49999999999999994];
+        cases.extend([4503599627370495.5, -4503599627370495.5, 9007199254740992.0]);
+        // A spread of magnitudes and fractions, both signs.
+        let mut x = 0.37f64;
+        for _ in 0..2000 {
+            x = x * 1.618 + 0.123;
+            if x > 1e15 {
+                x *= 1e-14;
+            }
+            cases.extend([x, -x, x.floor() + 0.5, -(x.floor() + 0.5)]);
+        }
+        for c in cases {
+            assert_eq!(round_half_away(c).to_bits(), c.round().to_bits(), "{c}");
+        }
+    }
 
     #[test]
     fn printed_exponent_is_the_last_digit_of_the_shortest_text() {

@@ -306,3 +306,78 @@ fn invalid_fault_options_are_rejected() {
         assert!(e.to_string().contains("must be"), "{e}");
     }
 }
+
+/// `push_slices` over slices of any length gives the faults, settled index and motion
+/// verdict of pushing the same samples one at a time, after every slice and at the end.
+#[test]
+fn slices_scan_as_samples_one_at_a_time() {
+    // Every fault kind, several times, some across slice boundaries: dropouts, NaN and
+    // out-of-range runs, stuck values, stops, reversing, jumps.
+    let n = 30_000;
+    let mut t = Vec::with_capacity(n);
+    let mut a = Vec::with_capacity(n);
+    let mut x = Vec::with_capacity(n);
+    let (mut k, mut pos) = (0usize, 0.0f64);
+    for i in 0..n {
+        if i % 4_111 == 7 {
+            k += 1 + i % 5;
+        }
+        let stopped = (i % 6_007) < 40 + i % 300;
+        if i > 0 && !stopped {
+            pos += 0.125;
+        }
+        let mut p = pos;
+        if i % 5_003 < 25 {
+            p -= 1.0;
+        }
+        if i % 7_919 == 0 {
+            pos += 30.0;
+        }
+        let v = match i % 3_001 {
+            0..=4 => f64::NAN,
+            100..=111 => 2.5,
+            200 => f64::INFINITY,
+            300 => 3e6,
+            400..=406 => -1.0,
+            _ => accel(i),
+        };
+        t.push(k as f64 / FS);
+        a.push(v);
+        x.push(p);
+        k += 1;
+    }
+    let mut cuts = vec![1, 2, 3, 8, 13, 100, 1000, 4097, 9];
+    cuts.extend((0..40).map(|j| 1 + (j * 7_919) % 2_000));
+    let mut one = railrough_io::FaultScanner::new(1.0 / FS, FaultOptions::default()).unwrap();
+    let mut many = one.clone();
+    let (mut i, mut c) = (0, 0);
+    let (mut got, mut want) = (Vec::new(), Vec::new());
+    while i < n {
+        let end = (i + cuts[c % cuts.len()]).min(n);
+        c += 1;
+        for j in i..end {
+            one.push(t[j], a[j], x[j]);
+        }
+        many.push_slices(&t[i..end], &a[i..end], &x[i..end]);
+        want.extend(one.take_faults());
+        got.extend(many.take_faults());
+        assert_eq!(got, want, "after sample {end}");
+        assert_eq!(many.settled_end(), one.settled_end(), "after sample {end}");
+        assert_eq!(many.has_moved(), one.has_moved());
+        assert_eq!(many.samples(), one.samples());
+        i = end;
+    }
+    want.extend(one.finish());
+    got.extend(many.finish());
+    assert_eq!(got, want);
+    for kind in [
+        FaultKind::Gap,
+        FaultKind::NonFinite,
+        FaultKind::Clipped,
+        FaultKind::Stopped,
+        FaultKind::Reversing,
+        FaultKind::Jump,
+    ] {
+        assert!(want.iter().any(|f| f.kind == kind), "{kind:?} missing");
+    }
+}
