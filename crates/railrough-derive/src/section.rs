@@ -520,9 +520,7 @@ impl Deriver {
                             .kernels
                             .entry(*n)
                             .or_insert_with(|| hann_power_kernel(*n));
-                        let lines: Vec<usize> = (1..=*n / 2)
-                            .map(|k| slope_line(k, df, *v, dk, last))
-                            .collect();
+                        let lines = slope_lines(*n, df, *v, dk, last);
                         let found = cache
                             .iter()
                             .position(|(key, _)| key.0 == *n && key.1 == lines);
@@ -954,6 +952,29 @@ fn slope_line(k: usize, df: f64, v: f64, dk: f64, last: usize) -> usize {
     (rounded as usize).clamp(1, last)
 }
 
+/// [`slope_line`] for the lines k = 1..=n/2 of a segment, the same values: each from one
+/// multiplication by `df / v / dk`, with [`slope_line`]'s chain of divisions only where
+/// the product lies within 1e-9 of a rounding boundary (k + 1/2). The product and the chain
+/// differ by at most six roundings, under 7e-16 relative, so below 1e6 the two round alike
+/// everywhere else.
+fn slope_lines(n: usize, df: f64, v: f64, dk: f64, last: usize) -> Vec<usize> {
+    let scale = df / v / dk;
+    (1..=n / 2)
+        .map(|k| {
+            let approx = k as f64 * scale;
+            if (0.0..1e6).contains(&approx) {
+                let whole = approx as u64;
+                let fraction = approx - whole as f64;
+                if (fraction - 0.5).abs() > 1e-9 {
+                    let rounded = whole + u64::from(fraction > 0.5);
+                    return (rounded as usize).clamp(1, last);
+                }
+            }
+            slope_line(k, df, v, dk, last)
+        })
+        .collect()
+}
+
 /// Track length covered by the excluded segments, counting overlaps once.
 fn excluded_length(segs: &[Segment], excluded: &[ExcludedSegment]) -> f64 {
     let mut spans: Vec<(f64, f64)> = excluded
@@ -1275,6 +1296,34 @@ pub fn max_band_error_db(a: &[BandLevel], b: &[BandLevel]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slope_lines_are_slope_line_for_every_line() {
+        // Speeds around 20 m/s in steps that move lines across rounding boundaries, and
+        // ratios whose products land on k + 1/2 exactly (scale 1.5, 0.5, 2.5).
+        let fs = 25_600.0;
+        let mut cases = vec![
+            (5120, fs / 5120.0, 20.0, 0.25),
+            (5121, fs / 5121.0, 19.99, 0.25),
+        ];
+        cases.extend([
+            (64, 1.5, 1.0, 1.0),
+            (64, 0.5, 1.0, 1.0),
+            (64, 2.5, 1.0, 1.0),
+        ]);
+        for j in 0..200 {
+            let v = 15.0 + j as f64 * 0.0517;
+            let n = 4000 + 7 * j;
+            cases.push((n, fs / n as f64, v, 0.25));
+        }
+        for (n, df, v, dk) in cases {
+            let last = (fs / (2.0 * v) / dk) as usize;
+            let want: Vec<usize> = (1..=n / 2)
+                .map(|k| slope_line(k, df, v, dk, last))
+                .collect();
+            assert_eq!(slope_lines(n, df, v, dk, last), want, "n {n}, v {v}");
+        }
+    }
 
     #[test]
     fn band_errors_need_a_shared_band() {
