@@ -511,30 +511,38 @@ impl Deriver {
                     // each periodogram line takes its slope from, so segments whose lines
                     // map alike (all of them at constant speed) share one evaluation.
                     let last = alpha.len().saturating_sub(1).max(1);
-                    let mut cache: HashMap<(usize, Vec<usize>), Vec<f64>> = HashMap::new();
+                    // A section has one or a few such classes: a linear search comparing
+                    // the line lists costs less than hashing them.
+                    let mut cache: Vec<((usize, Vec<usize>), Vec<f64>)> = Vec::new();
                     for (v, n, p) in &raw {
                         let df = fs / *n as f64;
                         let kernel = self
                             .kernels
                             .entry(*n)
                             .or_insert_with(|| hann_power_kernel(*n));
-                        let lines: Vec<usize> = (1..=*n / 2)
-                            .map(|k| slope_line(k, df, *v, dk, last))
-                            .collect();
-                        let inv = cache.entry((*n, lines)).or_insert_with(|| {
-                            let moments = shared_moments(
-                                MomentKey {
-                                    model: *model,
-                                    table_top_bits: table_top.map(f64::to_bits),
-                                    n: *n,
-                                    df_bits: df.to_bits(),
-                                },
-                                || KernelMoments::new(*n, kernel, kernel_grid(h2, *n, df)),
-                            );
-                            shape_corrected_inverse_h2_tabulated(
-                                &moments, *n, df, *v, kernel, &alpha, dk,
-                            )
-                        });
+                        let lines = slope_lines(*n, df, *v, dk, last);
+                        let found = cache
+                            .iter()
+                            .position(|(key, _)| key.0 == *n && key.1 == lines);
+                        let at = found.unwrap_or(cache.len());
+                        if found.is_none() {
+                            let inv = {
+                                let moments = shared_moments(
+                                    MomentKey {
+                                        model: *model,
+                                        table_top_bits: table_top.map(f64::to_bits),
+                                        n: *n,
+                                        df_bits: df.to_bits(),
+                                    },
+                                    || KernelMoments::new(*n, kernel, kernel_grid(h2, *n, df)),
+                                );
+                                shape_corrected_inverse_h2_tabulated(
+                                    &moments, *n, df, *v, kernel, &alpha, dk,
+                                )
+                            };
+                            cache.push(((*n, lines), inv));
+                        }
+                        let inv = &cache[at].1;
                         self.seg_psd.clear();
                         self.seg_psd
                             .extend(p.iter().zip(inv.iter()).map(|(s, g)| s * v * g));
@@ -932,7 +940,39 @@ fn shape_corrected_inverse_h2_tabulated(
 /// The line of the common grid (spacing `dk`, lines 1..=`last`) whose log-slope shapes
 /// periodogram line `k` of a segment with line spacing `df` Hz at speed `v` m/s.
 fn slope_line(k: usize, df: f64, v: f64, dk: f64, last: usize) -> usize {
-    (k as f64 * df / v / dk).round().clamp(1.0, last as f64) as usize
+    let pos = k as f64 * df / v / dk;
+    // `pos.round()` for 0 <= pos < 2^52 (k, df, v and dk are positive) without the library
+    // call `round` compiles to on the baseline x86-64 target, which cost more than the rest
+    // of this per-line function: truncation through an integer and the fraction are exact.
+    if !(pos < 4.5e15) {
+        return pos.round().clamp(1.0, last as f64) as usize;
+    }
+    let whole = pos as u64;
+    let rounded = whole + u64::from(pos - whole as f64 >= 0.5);
+    (rounded as usize).clamp(1, last)
+}
+
+/// [`slope_line`] for the lines k = 1..=n/2 of a segment, the same values: each from one
+/// multiplication by `df / v / dk`, with [`slope_line`]'s chain of divisions only where
+/// the product lies within 1e-9 of a rounding boundary (k + 1/2). The product and the chain
+/// differ by at most six roundings, under 7e-16 relative, so below 1e6 the two round alike
+/// everywhere else.
+fn slope_lines(n: usize, df: f64, v: f64, dk: f64, last: usize) -> Vec<usize> {
+    let scale = df / v / dk;
+    (1..=n / 2)
+        .map(|k| {
+            let approx = k as f64 * scale;
+            if (0.0..1e6).contains(&approx) {
+                let whole = approx as u64;
+                let fraction = approx - whole as f64;
+                if (fraction - 0.5).abs() > 1e-9 {
+                    let rounded = whole + u64::from(fraction > 0.5);
+                    return (rounded as usize).clamp(1, last);
+                }
+            }
+            slope_line(k, df, v, dk, last)
+        })
+        .collect()
 }
 
 /// Track length covered by the excluded segments, counting overlaps once.
@@ -1256,6 +1296,34 @@ pub fn max_band_error_db(a: &[BandLevel], b: &[BandLevel]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slope_lines_are_slope_line_for_every_line() {
+        // Speeds around 20 m/s in steps that move lines across rounding boundaries, and
+        // ratios whose products land on k + 1/2 exactly (scale 1.5, 0.5, 2.5).
+        let fs = 25_600.0;
+        let mut cases = vec![
+            (5120, fs / 5120.0, 20.0, 0.25),
+            (5121, fs / 5121.0, 19.99, 0.25),
+        ];
+        cases.extend([
+            (64, 1.5, 1.0, 1.0),
+            (64, 0.5, 1.0, 1.0),
+            (64, 2.5, 1.0, 1.0),
+        ]);
+        for j in 0..200 {
+            let v = 15.0 + j as f64 * 0.0517;
+            let n = 4000 + 7 * j;
+            cases.push((n, fs / n as f64, v, 0.25));
+        }
+        for (n, df, v, dk) in cases {
+            let last = (fs / (2.0 * v) / dk) as usize;
+            let want: Vec<usize> = (1..=n / 2)
+                .map(|k| slope_line(k, df, v, dk, last))
+                .collect();
+            assert_eq!(slope_lines(n, df, v, dk, last), want, "n {n}, v {v}");
+        }
+    }
 
     #[test]
     fn band_errors_need_a_shared_band() {
