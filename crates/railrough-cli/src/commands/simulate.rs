@@ -37,7 +37,8 @@ SIMULATION FILE (TOML, SI units)
                              exact over the profile
     corrugation = [{ wavelength = 0.04, level_db = 5.0 }, { wavelength = 0.2, amplitude = 1e-5 }]
                              sinusoids added to the rail: wavelength m, band level dB re 1 um
-                             or amplitude m, optional phase rad
+                             or amplitude m, optional phase rad, optional from/to m of track
+                             position (the corrugated stretch; default the whole run)
     wheel_profile = \"wheel.csv\" one circumference pi x wheel_diameter (position_m, roughness_m)
     wheel_spectrum = \"none\" (default) | \"cast-iron\" | \"composite\" | \"disc\"  (CNOSSOS-EU)
     wheel_offset_db = 0.0, wheel_seed = <integer> (default seed + 1), wheel_gaussian = true
