@@ -316,6 +316,10 @@ pub struct Deriver {
     kernels: HashMap<usize, Vec<(f64, f64)>>,
 }
 
+/// A class of segments that share one shape-corrected 1/|H|^2: the segment's samples and
+/// the slope line of each of its periodogram lines.
+type ShapeClass = (usize, Vec<usize>);
+
 /// Segment classes whose point 1/|H|^2 a [`Deriver`] keeps across sections.
 const MAX_POINT_CLASSES: usize = 16;
 
@@ -513,7 +517,7 @@ impl Deriver {
                     let last = alpha.len().saturating_sub(1).max(1);
                     // A section has one or a few such classes: a linear search comparing
                     // the line lists costs less than hashing them.
-                    let mut cache: Vec<((usize, Vec<usize>), Vec<f64>)> = Vec::new();
+                    let mut cache: Vec<(ShapeClass, Vec<f64>)> = Vec::new();
                     for (v, n, p) in &raw {
                         let df = fs / *n as f64;
                         let kernel = self
@@ -944,7 +948,7 @@ fn slope_line(k: usize, df: f64, v: f64, dk: f64, last: usize) -> usize {
     // `pos.round()` for 0 <= pos < 2^52 (k, df, v and dk are positive) without the library
     // call `round` compiles to on the baseline x86-64 target, which cost more than the rest
     // of this per-line function: truncation through an integer and the fraction are exact.
-    if !(pos < 4.5e15) {
+    if pos.is_nan() || pos >= 4.5e15 {
         return pos.round().clamp(1.0, last as f64) as usize;
     }
     let whole = pos as u64;

@@ -87,8 +87,9 @@ fn next_rows(source: &mut ArraySource<'_>, origin: &Origin) -> Result<Option<Blo
     // The CSV reader's order: time, then position and speed must be finite.
     let value_at = |column: &[f64], k: usize| column.get(k).copied().unwrap_or(0.0);
     let bad = (0..block.len()).find(|&k| {
-        !(block.t[k].is_finite() && value_at(&block.x, k).is_finite())
-            || !value_at(&block.v, k).is_finite()
+        !(block.t[k].is_finite()
+            && value_at(&block.x, k).is_finite()
+            && value_at(&block.v, k).is_finite())
     });
     source.next = end;
     if let Some(k) = bad {

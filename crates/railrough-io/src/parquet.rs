@@ -17,7 +17,8 @@
 //!   work while that spacing (t * 1.2e-7 s) stays well below the sample interval: about the
 //!   first minutes at 25.6 kHz. Store times as float64.
 //!
-//! Memory: record batches of 32 768 rows, read row group by row group, page by page.
+//! Memory: record batches of 32 768 rows, read row group by row group, page by page, and
+//! decoded on a thread of their own at most two batches ahead of the checks.
 //!
 //! arrow-rs panics on some damaged files (metadata that contradicts itself) instead of
 //! returning an error. Those panics are caught and reported as [`IoError::Parquet`]; a
@@ -203,7 +204,7 @@ impl RecordingReader<File> {
         } else {
             f64::EPSILON
         };
-        let batches = BatchRows {
+        let decoder = Decoder {
             reader,
             rows: 0,
             time_single: single[0],
@@ -211,6 +212,7 @@ impl RecordingReader<File> {
             done: false,
             names,
         };
+        let batches = BatchRows::spawn(decoder, origin.clone());
         RecordingReader::from_source(
             RowSource::Parquet(Box::new(batches)),
             header,
@@ -259,8 +261,63 @@ fn parquet_error(origin: &Origin, e: parquet::errors::ParquetError) -> IoError {
     }
 }
 
-/// Record batches turned into rows.
+/// Blocks decoded to columns waiting for the reader: two, so that decoding one batch
+/// overlaps the checks and the fault scan of the one before.
+const DECODED_AHEAD: usize = 2;
+
+/// A message from the decoding thread: a block, the end of the file, or an error.
+type Decoded = Result<Option<Block>, IoError>;
+
+/// Record batches turned into rows on a thread of their own (decompressing and decoding
+/// the pages is most of a Parquet read), handed over in order.
 pub(crate) struct BatchRows {
+    blocks: std::sync::mpsc::Receiver<Decoded>,
+    done: bool,
+    origin: Origin,
+}
+
+impl BatchRows {
+    /// Starts decoding. The thread stops after the end of the file or the first error, or
+    /// when the receiving side is dropped.
+    fn spawn(mut decoder: Decoder, origin: Origin) -> BatchRows {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Decoded>(DECODED_AHEAD);
+        let thread_origin = origin.clone();
+        std::thread::spawn(move || loop {
+            let next = decoder.next_block(&thread_origin);
+            let last = !matches!(&next, Ok(Some(b)) if b.error.is_none());
+            if tx.send(next).is_err() || last {
+                break;
+            }
+        });
+        BatchRows {
+            blocks: rx,
+            done: false,
+            origin,
+        }
+    }
+
+    /// The rows of the next record batch as columns, up to its first bad row, with the
+    /// error of that row; `None` at the end of the file.
+    pub(crate) fn next_block(&mut self) -> Result<Option<Block>, IoError> {
+        if self.done {
+            return Ok(None);
+        }
+        let next = self.blocks.recv().unwrap_or_else(|_| {
+            // The thread ends only after sending the end or an error.
+            Err(IoError::Parquet {
+                origin: self.origin.clone(),
+                message: "the decoding thread stopped before the end of the file".to_string(),
+            })
+        });
+        if !matches!(&next, Ok(Some(b)) if b.error.is_none()) {
+            self.done = true;
+        }
+        next
+    }
+}
+
+/// Record batches turned into rows.
+struct Decoder {
     reader: ParquetRecordBatchReader,
     /// Data rows read so far.
     rows: u64,
@@ -320,10 +377,10 @@ impl<'a> Values<'a> {
     }
 }
 
-impl BatchRows {
+impl Decoder {
     /// The rows of the next record batch as columns, up to its first bad row, with the
     /// error of that row; `None` at the end of the file.
-    pub(crate) fn next_block(&mut self, origin: &Origin) -> Result<Option<Block>, IoError> {
+    fn next_block(&mut self, origin: &Origin) -> Result<Option<Block>, IoError> {
         if self.done {
             return Ok(None);
         }

@@ -1191,7 +1191,7 @@ impl<R: Read> RecordingReader<R> {
     fn next_block(&mut self) -> Result<Option<Block>, IoError> {
         #[cfg(feature = "parquet")]
         if let RowSource::Parquet(batches) = &mut self.rows {
-            return batches.next_block(&self.origin);
+            return batches.next_block();
         }
         let lines = match &mut self.rows {
             RowSource::Csv(lines) => lines,
