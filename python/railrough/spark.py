@@ -81,10 +81,13 @@ shuffle and the grouped derivation): ``applyInPandas`` 6.3-7.9 s, ``applyInArrow
 pandas step) 7.8-9.7 s, and packing each Arrow batch's samples into one binary row per run
 with ``mapInArrow`` before the shuffle (a few rows per run to shuffle and sort instead of
 every sample) 10.6 s: the row-to-Arrow conversion Spark does before any Python code runs
-costs more than what they save. Only numeric columns and an integer run key
-(``xxhash64(run_id)``) travel through the shuffle; the string metadata is counted once per
-distinct value (a hash aggregation, not a sort of every row) and joined back onto the
-(small) result table. The worker builds its rows as one Arrow table. Peak memory of a
+costs more than what they save. Nor did skipping the shuffle help: analysing each run
+with ``mapInArrow`` in the partition that read its file (4 runs x 5 minutes in one file
+each, local[1]) took 73.0 and 81.0 CPU-s against 71.5 and 80.0 s with the shuffle. Only
+numeric columns and an integer run key (``xxhash64(run_id)``) travel through the shuffle;
+the string metadata is counted once per distinct value (a hash aggregation, not a sort of
+every row; the few combinations reduced on the driver) and joined back onto the (small)
+result table. The worker builds its rows as one Arrow table. Peak memory of a
 Python worker is about 200 bytes per sample of the largest run with position and time
 (the Arrow buffers, the pandas frame, the sorted arrays and the core's own copy).
 

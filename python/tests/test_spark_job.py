@@ -565,3 +565,24 @@ def test_run_metadata_reduced_on_the_driver_equals_the_reduction_in_spark(sessio
     assert (a["line"], a["_max_line"], a["samples"]) == ("north", "south", 8)
     c = driver[driver["run_id"] == "C"].iloc[0]
     assert (c["chainage_start_m"], c["_max_chainage_start_m"]) == (-1.0, 3.0)
+
+
+def test_runs_in_files_spark_splits_equal_the_cli(session, dataset, tmp_path):
+    """Files Spark splits over several scan partitions (row groups of 20 000 rows, 64 KiB
+    partitions) still give each run whole to one worker: the bands equal the CLI's."""
+    ds = tmp_path / "ds"
+    ds.mkdir()
+    for f in ("r2.parquet", "r3.parquet"):
+        pq.write_table(pq.read_table(dataset["path"] / f), ds / f, row_group_size=20_000)
+    conf = "spark.sql.files.maxPartitionBytes"
+    session.conf.set(conf, str(64 * 1024))
+    try:
+        # The scan is planned when the job runs, so check that the setting splits the files.
+        assert session.read.parquet(str(ds)).rdd.getNumPartitions() > 2
+        out = rs.derive_dataset(session, str(ds), MODEL.read_text(), str(tmp_path / "out"))
+    finally:
+        session.conf.unset(conf)
+    assert out.runs_ok == 2
+    bands = pd.read_parquet(out.bands_path)
+    for rid in ("R2", "R3"):
+        _assert_bands_equal_cli(bands, _cli_doc(dataset, rid), rid)
