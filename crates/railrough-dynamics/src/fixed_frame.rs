@@ -23,8 +23,10 @@
 //!   Euler-Bernoulli rail), mass matrices integrated by Gauss quadrature. The nodal
 //!   response to a point load anywhere is then statically exact.
 //! - **Moving contact.** The contact force acts on the rail through the shape functions at
-//!   the contact point, N(x_c)^T F; the wheel sees w_c = N(x_c) u. Each step is a rank-one
-//!   update of the factorised system (see [`stepper`]).
+//!   the contact point, N(x_c)^T F; the wheel sees w_c = N(x_c) u. The end-of-step force
+//!   only ever loads the rail DOFs of the contact bay, which the two-lane solve keeps in
+//!   its separator, so its increment is exact without a pass of its own (see
+//!   [`crate::mem::lanes`]).
 //! - **No mesh-passing artefact.** A static load crossing elements makes w_c(x_c) a
 //!   piecewise curve with kinks (the interpolation misses the deflection inside the loaded
 //!   element) and excites the line v / L_e that no real track has. Its cause is removed:
@@ -56,11 +58,10 @@
 //! harmonics.
 
 pub(crate) mod element;
-pub(crate) mod ldl;
-pub(crate) mod stepper;
 
 use crate::error::DynamicsError;
 use crate::mem::banded::BandedMatrix;
+use crate::mem::lanes::Stepper;
 use crate::mem::newmark::{Coefficients, ContactLaw, VehicleStepper};
 use crate::mem::{
     validate_vehicle, Contact, Kinematics, Sample, SimOutput, SpeedProfile, MAX_SAMPLES,
@@ -68,9 +69,9 @@ use crate::mem::{
 use crate::model::{Model, RailModel, Track};
 use element::RailElement;
 use num_complex::Complex64;
-use stepper::TrackStepper;
 
-/// The most elements per sleeper bay (the contact bay's columns of K^-1 are stored).
+/// The most elements per sleeper bay (the contact bay's rows of the effective matrix are
+/// solved densely, or its columns of K^-1 stored).
 pub const MAX_ELEMENTS_PER_BAY: usize = 240;
 
 /// The most nodes a window may have.
@@ -500,7 +501,7 @@ impl FixedFrameTrack {
     }
 
     /// Map for a shift of one bay: new DOF i takes old DOF `map[i]` (None: at rest).
-    fn shift_map(&self) -> Vec<Option<usize>> {
+    pub(crate) fn shift_map(&self) -> Vec<Option<usize>> {
         let mut map = vec![None; self.n];
         let step = self.elements_per_bay;
         for (j, d) in self.dofs.iter().enumerate() {
@@ -662,19 +663,19 @@ pub fn simulate_track(
     let track = FixedFrameTrack::new(&model.track, settings)?;
     let dt = 1.0 / (sample_rate_hz * settings.substeps as f64);
     let coef = Coefficients::new(dt);
-    let mut beam = TrackStepper::new(&track.m, &track.c, &track.k, coef)?;
-    let veh = &model.vehicle;
-    let mut vehicle = VehicleStepper::new(veh.m_w, veh.m_b, veh.k1, veh.c1, coef);
-
-    // Columns of K^-1 for the rail DOFs of the contact bay's nodes, node by node (w, psi),
-    // so element e_loc of the bay uses columns 2 e_loc .. 2 e_loc + 4.
+    // The rail DOFs of the contact bay's nodes, node by node (w, psi), so element e_loc of
+    // the bay loads contact_dofs[2 e_loc .. 2 e_loc + 4]: the end-of-step load only ever
+    // falls on these, which the stepper keeps (with the sleeper DOF between them).
     let first_node = track.side_bays * track.elements_per_bay;
     let contact_dofs: Vec<usize> = (first_node..=first_node + track.elements_per_bay)
         .flat_map(|j| [track.dofs[j][0], track.dofs[j][1]])
         .map(|d| d.expect("contact-bay nodes are interior"))
         .collect();
-    let columns = beam.columns(&contact_dofs);
-    let support = TrackStepper::column_support(&columns);
+    let kept = contact_dofs.iter().min().copied().unwrap_or(0)
+        ..contact_dofs.iter().max().map_or(0, |d| d + 1);
+    let mut beam = Stepper::new(&track.m, &track.c, &track.k, coef, kept)?;
+    let veh = &model.vehicle;
+    let mut vehicle = VehicleStepper::new(veh.m_w, veh.m_b, veh.k1, veh.c1, coef);
     let shift_map = track.shift_map();
 
     let roughness = |x: f64| -> Result<f64, DynamicsError> {
@@ -770,19 +771,13 @@ pub fn simulate_track(
             let l1 = track.load_in_contact_bay(x - bay_origin + r_start);
             let e_loc = l1.element - first_node;
             let c0 = 2 * e_loc;
-            let z = [
-                &columns[c0][support.clone()],
-                &columns[c0 + 1][support.clone()],
-                &columns[c0 + 2][support.clone()],
-                &columns[c0 + 3][support.clone()],
-            ];
             let mut s_b = 0.0;
             let mut u_c = 0.0;
             for a in 0..4 {
                 let i = contact_dofs[c0 + a];
-                u_c += l1.shape[a] * (beam.displacement(i) + beam.du[i]);
+                u_c += l1.shape[a] * (beam.displacement(i) + beam.predicted(i));
                 for b in 0..4 {
-                    s_b += l1.shape[a] * l1.shape[b] * columns[c0 + b][i];
+                    s_b += l1.shape[a] * l1.shape[b] * beam.compliance(i, contact_dofs[c0 + b]);
                 }
             }
             let delta = roughness(x)?;
@@ -790,7 +785,9 @@ pub fn simulate_track(
             let d_p = vehicle.y[0] + dy_w - u_c - p0 * s_rail + delta;
             let (f, l) = law.solve(d_p, vehicle.wheel_compliance() + s_rail);
             let f1 = p0 + f;
-            beam.finish(z, support.start, l1.shape.map(|s| s * f1), coef);
+            beam.finish(&std::array::from_fn::<_, 4, _>(|a| {
+                (contact_dofs[c0 + a], l1.shape[a] * f1)
+            }));
             vehicle.finish(f, coef);
             force = f;
             lost = l;

@@ -21,7 +21,8 @@
 //! spring (domain.md 5.4). The combined roughness is
 //! delta(t) = rail(x(t)) + wheel(s(t)), with s = x (rolling without slip), positive where it
 //! closes the gap. Time stepping is Newmark's average acceleration (beta = 1/4, gamma = 1/2)
-//! with the effective matrix factorised by a banded LU ([`banded`]) once per speed; see
+//! with the effective matrix factorised once per speed, in two lanes that meet at the
+//! contact DOF (`lanes`, checked against the pivoted banded LU of [`banded`]); see
 //! [`newmark`] for the formulation.
 //!
 //! # Dynamic formulation
@@ -50,7 +51,9 @@
 //! 1549-1567; Carrigan & Talbot, Section 3.
 
 pub mod banded;
+pub(crate) mod lanes;
 pub mod newmark;
+pub(crate) mod twisted;
 
 use crate::error::DynamicsError;
 use crate::model::{Model, RailModel, Track};
@@ -932,7 +935,7 @@ pub fn simulate(
             let dy_w = vehicle.predict(force, coef);
             let d_p = vehicle.y[0] + dy_w - (beam_step.contact_displacement() + du_c) + delta;
             let (f, l) = law.solve(d_p, compliance);
-            beam_step.finish(f, coef);
+            beam_step.finish(f);
             vehicle.finish(f, coef);
             force = f;
             lost = l;

@@ -22,12 +22,12 @@
 //! from a scalar equation, exactly as a monolithic Newmark step with the contact spring in
 //! its matrix would, at the cost of one banded solve per step.
 
-use super::banded::{Band3Factors, BandedLu, BandedMatrix, RowSource};
+use super::banded::BandedMatrix;
+use super::lanes::Stepper;
 use crate::error::DynamicsError;
 
 /// Number of band diagonals of the Hermite beam matrices (kl = ku = 3).
 pub(crate) const BAND: usize = 3;
-const WIDTH: usize = 2 * BAND + 1;
 
 /// The Newmark coefficients for one time step.
 #[derive(Debug, Clone, Copy)]
@@ -50,34 +50,11 @@ impl Coefficients {
     }
 }
 
-/// The beam subsystem: banded matrices at one speed, the factorised effective matrix and
-/// the state.
-///
-/// # Kernel
-/// A step is one banded matrix-vector product (the right-hand side) and one banded solve,
-/// both over every DOF, and the two triangular sweeps of the solve are serial chains. The
-/// effective matrix is factorised without row interchanges ([`Band3Factors`], which keeps
-/// U's band at 3 instead of 6) and checked against the pivoted LU; then the product is
-/// computed row by row inside the forward sweep, a few rows before the sweep needs it, so
-/// its independent arithmetic fills the time the chain leaves idle, and the rows of U are
-/// stored divided by their pivots, which leaves one multiply and one subtraction per row on
-/// the backward chain instead of two multiplies and a subtraction. If the check fails the
-/// pivoted solve is used.
+/// The beam subsystem: the [`Stepper`] of the beam's matrices at one speed, with the
+/// contact DOF as its only kept DOF (the separator of its two-lane solve holds it).
 pub(crate) struct BeamStepper {
-    n: usize,
     contact_dof: usize,
-    /// Row i of the right-hand-side operator: `rhs_op[i][d]` = (-2 K(i, j), (4/dt) M(i, j))
-    /// with j = i + d - BAND (zero outside the matrix).
-    rhs_op: Vec<[[f64; 2]; WIDTH]>,
-    lu: BandedLu<f64>,
-    /// The unpivoted factors of the same matrix, when they pass the check in `effective`.
-    fast: Option<Band3Factors>,
-    /// K^-1 e_c: the increment per unit contact force.
-    z: Vec<f64>,
-    /// (displacement, velocity) per DOF, zero-padded by BAND on each side so that the
-    /// matrix-vector kernel needs no bounds logic.
-    state: Vec<[f64; 2]>,
-    du: Vec<f64>,
+    stepper: Stepper,
 }
 
 impl BeamStepper {
@@ -89,18 +66,9 @@ impl BeamStepper {
         contact_dof: usize,
         coef: Coefficients,
     ) -> Result<Self, DynamicsError> {
-        let n = m.n();
-        let mut rhs_op = vec![[[0.0; 2]; WIDTH]; n];
-        let Effective { lu, fast, z } = Self::effective(m, c, k, contact_dof, coef, &mut rhs_op)?;
         Ok(BeamStepper {
-            n,
             contact_dof,
-            rhs_op,
-            fast,
-            lu,
-            z,
-            state: vec![[0.0; 2]; n + 2 * BAND],
-            du: vec![0.0; n],
+            stepper: Stepper::new(m, c, k, coef, contact_dof..contact_dof + 1)?,
         })
     }
 
@@ -112,164 +80,34 @@ impl BeamStepper {
         k: &BandedMatrix<f64>,
         coef: Coefficients,
     ) -> Result<(), DynamicsError> {
-        let Effective { lu, fast, z } =
-            Self::effective(m, c, k, self.contact_dof, coef, &mut self.rhs_op)?;
-        self.fast = fast;
-        self.lu = lu;
-        self.z = z;
-        Ok(())
+        self.stepper.set_matrices(m, c, k, coef)
     }
 
-    /// Fills the right-hand-side operator and factorises K^; returns the pivoted factors,
-    /// the unpivoted ones when they pass the check below, and K^-1 e_c.
-    fn effective(
-        m: &BandedMatrix<f64>,
-        c: &BandedMatrix<f64>,
-        k: &BandedMatrix<f64>,
-        contact_dof: usize,
-        coef: Coefficients,
-        rhs_op: &mut [[[f64; 2]; WIDTH]],
-    ) -> Result<Effective, DynamicsError> {
-        let n = m.n();
-        let mut khat = BandedMatrix::zeros(n, BAND, BAND);
-        for (i, row) in rhs_op.iter_mut().enumerate() {
-            for (d, op) in row.iter_mut().enumerate() {
-                let j = i + d;
-                if j < BAND || j - BAND >= n {
-                    *op = [0.0; 2];
-                    continue;
-                }
-                let j = j - BAND;
-                let (mij, cij, kij) = (m.get(i, j), c.get(i, j), k.get(i, j));
-                *op = [-2.0 * kij, coef.c_vel * mij];
-                khat.set(i, j, kij + coef.c_damp * cij + coef.c_mass * mij);
-            }
-        }
-        let lu = khat.lu()?;
-        let mut z = vec![0.0; n];
-        z[contact_dof] = 1.0;
-        lu.solve_in_place(&mut z);
-        // The unpivoted factors must reproduce the pivoted solve of the contact column to
-        // 1e-10 of its peak (a solve of this well-conditioned matrix is good to about
-        // 1e-15), else they are not used.
-        let fast = Band3Factors::factor(&khat).and_then(|f| {
-            let mut z_fast = vec![0.0; n];
-            f.solve_rows(&UnitRow(contact_dof), &mut z_fast);
-            let peak = z.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
-            let worst = z
-                .iter()
-                .zip(&z_fast)
-                .fold(0.0_f64, |a, (p, q)| a.max((p - q).abs()));
-            (worst <= 1e-10 * peak).then_some((f, z_fast))
-        });
-        Ok(match fast {
-            Some((f, z_fast)) => Effective {
-                lu,
-                fast: Some(f),
-                z: z_fast,
-            },
-            None => Effective { lu, fast: None, z },
-        })
-    }
-
-    /// Compliance of the effective beam at the contact, z_b[c], m/N.
+    /// Compliance of the effective beam at the contact, K^-1 (c, c), m/N.
     pub fn contact_compliance(&self) -> f64 {
-        self.z[self.contact_dof]
+        self.stepper.compliance(self.contact_dof, self.contact_dof)
     }
 
     /// Displacement of the contact node, m (downward).
     pub fn contact_displacement(&self) -> f64 {
-        self.state[self.contact_dof + BAND][0]
+        self.stepper.displacement(self.contact_dof)
     }
 
     /// Solves for the increment without the end-of-step contact force; returns the predicted
     /// increment of the contact node. `force_n` is the contact force at the start of the step.
     pub fn predict(&mut self, force_n: f64) -> f64 {
-        let rhs = BeamRhs {
-            op: &self.rhs_op,
-            state: &self.state,
-            contact_dof: self.contact_dof,
-            force_n,
-        };
-        match &self.fast {
-            Some(f) => f.solve_rows(&rhs, &mut self.du),
-            None => {
-                for (i, r) in self.du.iter_mut().enumerate() {
-                    *r = rhs.row(i);
-                }
-                self.lu.solve_in_place(&mut self.du);
-            }
-        }
-        self.du[self.contact_dof]
+        self.stepper.predict(&[(self.contact_dof, force_n)]);
+        self.stepper.predicted(self.contact_dof)
     }
 
     /// Completes the step with the end-of-step contact force.
-    pub fn finish(&mut self, force_n: f64, coef: Coefficients) {
-        let n = self.n;
-        let state = &mut self.state[BAND..BAND + n];
-        for ((s, &dp), &z) in state.iter_mut().zip(&self.du).zip(&self.z) {
-            let du = dp + force_n * z;
-            s[0] += du;
-            s[1] = coef.c_damp * du - s[1];
-        }
+    pub fn finish(&mut self, force_n: f64) {
+        self.stepper.finish(&[(self.contact_dof, force_n)]);
     }
 
     /// True if the whole beam state is finite.
     pub fn is_finite(&self) -> bool {
-        self.state.iter().flatten().all(|x| x.is_finite())
-    }
-}
-
-/// The factorised effective matrix of [`BeamStepper`] and K^-1 e_c.
-struct Effective {
-    lu: BandedLu<f64>,
-    fast: Option<Band3Factors>,
-    z: Vec<f64>,
-}
-
-/// The right-hand side f - 2 K u + (4/dt) M v of the beam's increment equation, with the
-/// start-of-step contact force f at the contact DOF.
-struct BeamRhs<'a> {
-    op: &'a [[[f64; 2]; WIDTH]],
-    state: &'a [[f64; 2]],
-    contact_dof: usize,
-    force_n: f64,
-}
-
-impl RowSource for BeamRhs<'_> {
-    /// The (K u, M v) pairs of the row are summed as a tree, two lanes at a time: the row
-    /// is on the forward sweep's critical path a few rows later, so its latency matters
-    /// more than its instruction count.
-    #[inline(always)]
-    fn row(&self, i: usize) -> f64 {
-        let op = &self.op[i];
-        let s = &self.state[i..i + WIDTH];
-        let p = |d: usize| [op[d][0] * s[d][0], op[d][1] * s[d][1]];
-        let add = |a: [f64; 2], b: [f64; 2]| [a[0] + b[0], a[1] + b[1]];
-        let t = add(
-            add(add(p(0), p(1)), add(p(2), p(3))),
-            add(add(p(4), p(5)), p(6)),
-        );
-        let r = t[0] + t[1];
-        if i == self.contact_dof {
-            r + self.force_n
-        } else {
-            r
-        }
-    }
-}
-
-/// The unit vector e_c as a right-hand side.
-struct UnitRow(usize);
-
-impl RowSource for UnitRow {
-    #[inline(always)]
-    fn row(&self, i: usize) -> f64 {
-        if i == self.0 {
-            1.0
-        } else {
-            0.0
-        }
+        self.stepper.is_finite()
     }
 }
 
