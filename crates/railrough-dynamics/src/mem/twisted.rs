@@ -526,8 +526,9 @@ mod tests {
             for i in 0..h {
                 fixed[i] = state[i + B][0][0];
                 fixed[n - 1 - i] = state[i + B][0][1];
-                // v = 2 du - 0.
-                assert_eq!(state[i + B][1][0], 2.0 * state[i + B][0][0]);
+                // v = 2 du - 0, exactly.
+                let (u, v) = (state[i + B][0][0], state[i + B][1][0]);
+                assert_eq!(v.to_bits(), (2.0 * u).to_bits());
             }
             fixed[h..h + s].copy_from_slice(&sep);
             close(&fixed, "fixed band");
