@@ -10,7 +10,8 @@
 mod common;
 
 use common::{
-    assert_input_error, derive, model_file, railrough, stderr, table_of, temp_path, TABLE1,
+    assert_every_figure_has_its_table, assert_input_error, derive, model_file, railrough, stderr,
+    table_of, temp_path, TABLE1,
 };
 use railrough_derive::{derive_recording, DeriveSettings, Samples, TrackSource};
 use railrough_io::{read_recording, ReadOptions};
@@ -331,18 +332,7 @@ fn every_figure_has_its_table_with_the_reports_numbers() {
     assert_eq!(sections.len(), 3);
 
     // Every figure file has a table of the same name.
-    let mut figures = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let p = entry.unwrap().path();
-        if p.extension().is_some_and(|e| e == "svg" || e == "png") {
-            assert!(
-                p.with_extension("csv").is_file(),
-                "{} has no table",
-                p.display()
-            );
-            figures += 1;
-        }
-    }
+    let figures = assert_every_figure_has_its_table(&dir);
     // Three section spectra and two maps, SVG and PNG each.
     assert_eq!(figures, 2 * (3 + 2));
 

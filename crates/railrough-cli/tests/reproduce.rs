@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::table_of;
+use common::{assert_every_figure_has_its_table, table_of};
 use std::process::Command;
 
 fn number(v: &serde_json::Value, path: &[&str]) -> f64 {
@@ -79,16 +79,7 @@ fn reproduce_meets_the_papers_results_and_writes_its_figures() {
         assert!(dir.join(csv).exists(), "{csv}");
     }
     // Every figure has its numbers beside it, in a table of the same name.
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let p = entry.unwrap().path();
-        if p.extension().is_some_and(|e| e == "svg" || e == "png") {
-            assert!(
-                p.with_extension("csv").is_file(),
-                "{} has no table",
-                p.display()
-            );
-        }
-    }
+    assert_every_figure_has_its_table(&dir);
     // The band tables hold the levels the summary's errors were taken from: the largest
     // difference of two columns is the error, to the tables' 3 decimals (two roundings of
     // 0.0005 dB each).

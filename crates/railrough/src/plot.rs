@@ -1025,19 +1025,7 @@ mod wavelength_plot_tests {
 
     #[test]
     fn wavelength_plot_writes_svg_and_png_and_rejects_zero() {
-        let spec = PlotSpec {
-            title: "spectrum".into(),
-            x_label: "Wavelength (m)".into(),
-            y_label: "Roughness level (dB re 1 \u{b5}m)".into(),
-            log_x: true,
-            series: vec![Series {
-                name: "level".into(),
-                points: vec![(1.0, 10.0), (0.1, 0.0), (0.01, -8.0)],
-                style: LineStyle::Solid,
-                colour: 0,
-            }],
-            markers: vec![],
-        };
+        let spec = tests::spectrum_spec();
         let dir = std::env::temp_dir();
         let svg = dir.join(format!("railrough-wl-{}.svg", std::process::id()));
         wavelength_plot(&svg, &spec).unwrap();
@@ -1065,6 +1053,23 @@ mod wavelength_plot_tests {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A three-point roughness spectrum over a logarithmic wavelength axis.
+    pub(super) fn spectrum_spec() -> PlotSpec {
+        PlotSpec {
+            title: "spectrum".into(),
+            x_label: "Wavelength (m)".into(),
+            y_label: "Roughness level (dB re 1 \u{b5}m)".into(),
+            log_x: true,
+            series: vec![Series {
+                name: "level".into(),
+                points: vec![(1.0, 10.0), (0.1, 0.0), (0.01, -8.0)],
+                style: LineStyle::Solid,
+                colour: 0,
+            }],
+            markers: vec![],
+        }
+    }
 
     fn temp(name: &str) -> std::path::PathBuf {
         std::env::temp_dir().join(format!("railrough-plot-{}-{name}", std::process::id()))
@@ -1226,19 +1231,7 @@ mod tests {
         // Through line_plot with a log axis, as reproduce's figures and any other caller
         // would draw a spectrum: the tick labels still run from long to short wavelengths,
         // left to right, as wavelength_plot draws them.
-        let spec = PlotSpec {
-            title: "spectrum".into(),
-            x_label: "Wavelength (m)".into(),
-            y_label: "Roughness level (dB re 1 \u{b5}m)".into(),
-            log_x: true,
-            series: vec![Series {
-                name: "level".into(),
-                points: vec![(1.0, 10.0), (0.1, 0.0), (0.01, -8.0)],
-                style: LineStyle::Solid,
-                colour: 0,
-            }],
-            markers: vec![],
-        };
+        let spec = spectrum_spec();
         let svg = temp("direction.svg");
         line_plot(&svg, &spec).unwrap();
         let text = std::fs::read_to_string(&svg).unwrap();

@@ -114,3 +114,21 @@ pub fn table_of(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let header = split(lines.next().unwrap());
     (header, lines.map(split).collect())
 }
+
+/// Asserts that every figure (SVG or PNG) in `dir` has its table beside it (the same name,
+/// `.csv`); returns the number of figures.
+pub fn assert_every_figure_has_its_table(dir: &Path) -> usize {
+    let mut figures = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "svg" || e == "png") {
+            assert!(
+                p.with_extension("csv").is_file(),
+                "{} has no table",
+                p.display()
+            );
+            figures += 1;
+        }
+    }
+    figures
+}

@@ -317,16 +317,7 @@ impl TwistedFactors {
             .zip(self.lower.chunks_exact(B))
             .zip(&self.inv_pivot)
         {
-            let mut y = *xi;
-            // The term in the row just before, the only one on the chain, goes last.
-            for k in (1..B).rev() {
-                y = [y[0] - l[k][0] * hist[k][0], y[1] - l[k][1] * hist[k][1]];
-            }
-            y = [y[0] - l[0][0] * hist[0][0], y[1] - l[0][1] * hist[0][1]];
-            for k in (1..B).rev() {
-                hist[k] = hist[k - 1];
-            }
-            hist[0] = y;
+            let y = chain_step(*xi, l, &mut hist);
             *xi = [y[0] * d[0], y[1] * d[1]];
         }
     }
@@ -404,15 +395,7 @@ impl TwistedFactors {
             .zip(&mut state[B..B + self.h])
             .rev()
         {
-            let mut s = *xi;
-            for k in (1..B).rev() {
-                s = [s[0] - u[k][0] * ahead[k][0], s[1] - u[k][1] * ahead[k][1]];
-            }
-            s = [s[0] - u[0][0] * ahead[0][0], s[1] - u[0][1] * ahead[0][1]];
-            for k in (1..B).rev() {
-                ahead[k] = ahead[k - 1];
-            }
-            ahead[0] = s;
+            let s = chain_step(*xi, u, &mut ahead);
             let [pu, pv] = *st;
             *st = [
                 [pu[0] + s[0], pu[1] + s[1]],
@@ -457,6 +440,34 @@ impl TwistedFactors {
         }
         g
     }
+}
+
+/// One row of a lane sweep, both lanes at once: `x` less the row's `coef[k]` times the
+/// value `k + 1` rows back (`window[k]`), then the window shifted by one with the result in
+/// front. The term of the row just before (k = 0), the only one on the elimination chain,
+/// is subtracted last, so that rounding does not accumulate along the chain.
+#[inline(always)]
+fn chain_step<const B: usize>(
+    x: [f64; 2],
+    coef: &[[f64; 2]],
+    window: &mut [[f64; 2]; B],
+) -> [f64; 2] {
+    let mut y = x;
+    for k in (1..B).rev() {
+        y = [
+            y[0] - coef[k][0] * window[k][0],
+            y[1] - coef[k][1] * window[k][1],
+        ];
+    }
+    y = [
+        y[0] - coef[0][0] * window[0][0],
+        y[1] - coef[0][1] * window[0][1],
+    ];
+    for k in (1..B).rev() {
+        window[k] = window[k - 1];
+    }
+    window[0] = y;
+    y
 }
 
 #[cfg(test)]
